@@ -1,0 +1,181 @@
+r"""Geometry of the capture: screen frame, camera and sample plane (paper Sec. 4.1, App. A).
+
+World units follow DESIGN.md: the screen's half-width is :math:`\pi`, so the
+physical screen is :math:`x \in [-\pi, \pi] \times [-\pi/a, \pi/a]` with aspect
+:math:`a`. The sample lies in the plane :math:`z = 0` with normal :math:`+z`.
+A screen point :math:`x` has world position (Eq. 2)
+
+.. math::  X(x) = T x + t, \qquad T \in \mathbb R^{3\times 2},\ T^\top T = I.
+
+For a sample point :math:`p`, its foot on the screen is :math:`x_0 = T^\top (p - t)`
+and its orthogonal distance to the screen :math:`d(p) = n_s^\top (p - t)`, with
+:math:`n_s = T_{:,0}\times T_{:,1}` the screen's front normal (it must face the sample).
+
+The two presets are the paper's setups (Sec. 8, Fig. 1 and Fig. 8): a 24-inch 16:9
+desktop IPS screen tilted by about 45 degrees with the camera opposite, and a
+laptop screen. Distances are not given in the paper; the values below are
+plausible desk-top distances and are stated in metres.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+def _frozen(a, shape, name) -> np.ndarray:
+    a = np.array(a, dtype=np.float64)
+    if a.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} contains NaN or infinite values: {a}")
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Setup:
+    r"""Screen frame ``T`` (3x2), screen origin ``t``, camera position ``E`` (Sec. 4.1, Eq. 2).
+
+    ``aspect`` is the screen's width/height ratio :math:`a`; ``meters_per_unit``
+    converts world units (screen half-width = pi) to metres.
+    """
+
+    T: np.ndarray
+    t: np.ndarray
+    E: np.ndarray
+    aspect: float = 16.0 / 9.0
+    meters_per_unit: float = 1.0
+    name: str = "custom"
+    screen_normal: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        T = _frozen(self.T, (3, 2), "T")
+        if not np.allclose(T.T @ T, np.eye(2), atol=1e-9):
+            raise ValueError("T must have orthonormal columns (T^T T = I), Eq. (2)")
+        object.__setattr__(self, "T", T)
+        object.__setattr__(self, "t", _frozen(self.t, (3,), "t"))
+        object.__setattr__(self, "E", _frozen(self.E, (3,), "E"))
+        if not self.aspect > 0:
+            raise ValueError(f"aspect must be positive, got {self.aspect}")
+        ns = np.cross(T[:, 0], T[:, 1])
+        ns.flags.writeable = False
+        object.__setattr__(self, "screen_normal", ns)
+        if self.E[2] <= 0:
+            raise ValueError(f"camera E = {self.E} must be above the sample plane z = 0")
+
+    @property
+    def half_extent(self) -> tuple[float, float]:
+        """Half-width and half-height of the physical screen in screen units: (pi, pi / a)."""
+        return math.pi, math.pi / self.aspect
+
+    def to_world(self, x) -> np.ndarray:
+        """World position X(x) = T x + t of screen points ``x`` (..., 2), Eq. (2)."""
+        return np.asarray(x) @ self.T.T + self.t
+
+    def foot(self, p) -> tuple[np.ndarray, np.ndarray]:
+        r"""Foot point :math:`x_0 = T^\top(p - t)` and distance :math:`d(p) = n_s^\top(p - t)` (App. B).
+
+        Raises ``ValueError`` for points that are behind (or on) the screen plane.
+        """
+        p = check_points(p)
+        r = p - self.t
+        d = r @ self.screen_normal
+        if np.any(d <= 0):
+            bad = int(np.sum(d <= 0))
+            raise ValueError(
+                f"{bad} sample point(s) are behind or on the screen plane (d(p) <= 0); "
+                "the screen's front normal T[:,0] x T[:,1] must face the sample"
+            )
+        return r @ self.T, d
+
+    def view_direction(self, p) -> np.ndarray:
+        """Unit vectors from sample points ``p`` towards the camera E."""
+        v = self.E - check_points(p)
+        return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def check_points(p) -> np.ndarray:
+    """Validate an array of world points of shape (..., 3)."""
+    p = np.asarray(p, dtype=np.float64)
+    if p.ndim == 0 or p.shape[-1] != 3:
+        raise ValueError(f"points must have shape (..., 3), got {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError("points contain NaN or infinite values")
+    return p
+
+
+def tilted_screen(
+    diagonal_inch: float,
+    aspect: float,
+    screen_distance_m: float,
+    screen_angle_deg: float,
+    camera_distance_m: float,
+    name: str,
+) -> Setup:
+    r"""A screen facing the sample centre from ``screen_angle_deg`` off the sample normal,
+    and the camera on the opposite side in the mirror direction (Fig. 1, left).
+
+    The screen centre lies at distance ``screen_distance_m`` along
+    :math:`(0, \sin\theta, \cos\theta)`; its x axis is world x, its y axis points
+    up along the tilted screen, and its front normal points at the sample centre.
+    The camera sits at ``camera_distance_m`` along :math:`(0, -\sin\theta, \cos\theta)`,
+    so the sample centre sees the screen centre in the mirror direction.
+    """
+    width_m = diagonal_inch * 0.0254 * aspect / math.hypot(aspect, 1.0)
+    mpu = width_m / (2.0 * math.pi)
+    th = math.radians(screen_angle_deg)
+    s, c = math.sin(th), math.cos(th)
+    T = np.array([[1.0, 0.0], [0.0, -c], [0.0, s]])
+    t = np.array([0.0, s, c]) * screen_distance_m / mpu
+    E = np.array([0.0, -s, c]) * camera_distance_m / mpu
+    return Setup(T=T, t=t, E=E, aspect=aspect, meters_per_unit=mpu, name=name)
+
+
+def desktop() -> Setup:
+    """The paper's main setup (Sec. 8): 24-inch 16:9 IPS screen tilted by about 45 degrees,
+    camera opposite at 45 degrees (the capture angle quoted in Fig. 10's caption)."""
+    return tilted_screen(24.0, 16.0 / 9.0, 0.40, 45.0, 0.80, "desktop")
+
+
+def laptop() -> Setup:
+    """The BLUEBOOK setup (Sec. 8, Fig. 8): a 14-inch 16:9 laptop screen, closer and steeper."""
+    return tilted_screen(14.0, 16.0 / 9.0, 0.28, 50.0, 0.60, "laptop")
+
+
+PRESETS = {"desktop": desktop, "laptop": laptop}
+
+
+@dataclass(frozen=True)
+class SampleGrid:
+    """Square pixel grid on the sample plane z = 0, centred on the origin (rectified photos, App. A).
+
+    ``size`` is the side length in world units, ``resolution`` the pixels per side.
+    Pixel ``[i, j]`` (row i, column j) lies at world ``(x_j, y_i, 0)`` with y decreasing
+    down the rows, as an image is viewed.
+    """
+
+    size: float = 1.2
+    resolution: int = 64
+
+    def __post_init__(self):
+        if not (self.size > 0 and int(self.resolution) == self.resolution and self.resolution >= 1):
+            raise ValueError(f"SampleGrid needs size > 0 and an integer resolution >= 1, got {self}")
+
+    @property
+    def pixel_pitch(self) -> float:
+        return self.size / self.resolution
+
+    def coordinates(self) -> tuple[np.ndarray, np.ndarray]:
+        """Pixel-centre coordinates (x along columns, y along rows) in world units."""
+        h = self.pixel_pitch
+        u = (np.arange(self.resolution) + 0.5) * h - self.size / 2
+        return u, -u
+
+    def points(self) -> np.ndarray:
+        """World positions of all pixel centres, shape (resolution, resolution, 3)."""
+        x, y = self.coordinates()
+        X, Y = np.meshgrid(x, y)
+        return np.stack([X, Y, np.zeros_like(X)], axis=-1)
