@@ -1,0 +1,32 @@
+# Conda environment for paper-repro; the same dependencies as pyproject.toml (a test keeps the
+# two in sync). `conda env create -f environment.yml && conda activate paper-repro`.
+name: paper-repro
+channels:
+  - conda-forge
+dependencies:
+  - python>=3.11
+  - pip
+  - numpy>=1.26
+  - scipy>=1.11
+  - jax>=0.4.30
+  - jaxlib>=0.4.30
+  - matplotlib>=3.8
+  - ipywidgets>=8.1
+  - xarray>=2024.6
+  - zarr>=3.0
+  - tqdm>=4.66
+  - pyyaml>=6.0
+  - pillow>=10.0
+  - jupytext>=1.16
+  - nbclient>=0.10
+  - nbformat>=5.10
+  - ipykernel>=6.29
+  - pytest>=8.0
+  - hypothesis>=6.100
+  - pip:
+      - OpenEXR>=3.3
+      - colour-science>=0.4.4
+      - optimistix>=0.0.9
+      - jaxtyping>=0.2.30
+      - nbval>=0.11
+      - -e .

@@ -1,0 +1,33 @@
+"""Notebook hygiene: every percent-format source has its executed .ipynb beside it, with the same
+cells (so nbval checks what is reviewed), and saves its figure under its own number."""
+
+from pathlib import Path
+
+import nbformat
+import pytest
+
+from paper_repro import notebooks
+
+SOURCES = notebooks.sources()
+
+
+def test_there_are_notebooks():
+    assert len(SOURCES) >= 2
+
+
+@pytest.mark.parametrize("src", SOURCES, ids=lambda p: p.name)
+def test_stored_notebook_matches_its_source(src: Path):
+    stored = nbformat.read(src.with_suffix(".ipynb"), as_version=4)
+    built = notebooks.build(src)
+    assert [c.source for c in stored.cells] == [c.source for c in built.cells]
+    assert [c.cell_type for c in stored.cells] == [c.cell_type for c in built.cells]
+    assert all(c.get("execution_count") for c in stored.cells if c.cell_type == "code"), "not executed"
+    for cell in stored.cells:
+        for out in cell.get("outputs", []):
+            assert not any(k.startswith("image/") for k in out.get("data", {})), "images must be stripped"
+            assert out.get("name") != "stderr", "notebooks must not write to stderr"
+
+
+@pytest.mark.parametrize("src", SOURCES, ids=lambda p: p.name)
+def test_notebook_saves_its_figure(src: Path):
+    assert f'figures.save(fig, "{src.name[:3]}' in src.read_text()

@@ -1,0 +1,42 @@
+"""The project's own files: environment.yml agrees with pyproject.toml, the CLI is declared,
+the README and CI call the contract commands."""
+
+import re
+import tomllib
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def parse(spec: str) -> tuple[str, str]:
+    m = re.match(r"^\s*([A-Za-z0-9_.\-]+)\s*(.*)$", spec)
+    return m.group(1).lower().replace("_", "-"), m.group(2).replace(" ", "")
+
+
+def test_environment_yml_matches_pyproject():
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    declared = dict(parse(s) for s in project["dependencies"] + project["optional-dependencies"]["test"])
+    env = yaml.safe_load((ROOT / "environment.yml").read_text())
+    conda, pip = [], []
+    for item in env["dependencies"]:
+        if isinstance(item, dict):
+            pip += [s for s in item["pip"] if not s.startswith("-e")]
+        else:
+            conda.append(item)
+    listed = dict(parse(s) for s in conda + pip if parse(s)[0] not in ("python", "pip"))
+    assert listed == declared
+
+
+def test_console_script_and_readme_commands():
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    assert project["scripts"]["paper-repro"] == "paper_repro.cli:main"
+    readme = (ROOT / "README.md").read_text()
+    assert "make figures" in readme and "make test" in readme
+    assert "make test" in (ROOT / ".ci" / "run").read_text()
+
+
+def test_top_level_layout():
+    for name in ("environment.yml", "paper_repro", "notebooks", "figures", "tests", "Makefile", "data_manifest.yaml", "README.md"):
+        assert (ROOT / name).exists(), name
