@@ -8,7 +8,8 @@ Sections of the report:
 
 * ``model``: spectrum, compact Jacobian and full Jacobian of Eq. (10) for ``size**2`` pixels x
   33 frequencies x 3 channels, processed in chunks (issue goal: spectrum + Jacobian for 512x512
-  pixels in <= 2 s on a 2-core CPU).
+  pixels in <= 2 s on a 2-core CPU); also the compact Jacobian by plain forward-mode AD through
+  the whole spectrum, the alternative to :func:`paper_repro.model.geometric_jacobian`'s rule.
 * ``analytic_vs_quadrature``: the analytic spectrum against brute-force uniform-grid integration
   of Eq. (9) at matched accuracy (the coarsest grid whose error is <= 1e-3 of the pixel's
   spectral peak, measured against the adaptive reference), per glossiness (paper Sec. 6:
@@ -69,6 +70,14 @@ def bench_model(size: int, chunk: int, repeat: int) -> dict:
     def run(fn):
         return lambda: [fn(theta[c], pre) for c, pre in zip(chunks, pres)]
 
+    @jax.jit
+    def autodiff_jacobian(th, pre):  # the alternative: forward-mode AD through the whole spectrum
+        def per_pixel(q, pix):
+            out = jnp.stack(model._geometric_spectra(q, pix, pre.frame))
+            return out, out
+
+        return jax.vmap(jax.jacfwd(per_pixel, has_aux=True))(th[:, 6:], pre.pixels)
+
     out = {
         "pixels": n,
         "frequencies": int(pres[0].frame.omega.shape[0]),
@@ -79,6 +88,7 @@ def bench_model(size: int, chunk: int, repeat: int) -> dict:
         "spectrum_s": _best_time(run(model.spectrum), repeat),
         "spectrum_and_compact_jacobian_s": _best_time(run(model.geometric_jacobian), repeat),
         "spectrum_and_full_jacobian_s": _best_time(run(model.spectrum_and_jacobian), repeat),
+        "spectrum_and_compact_jacobian_by_plain_autodiff_s": _best_time(run(autodiff_jacobian), repeat),
     }
     out["goal_spectrum_and_jacobian_s"] = 2.0 * n / 512**2
     out["pixels_per_s_spectrum"] = n / out["spectrum_s"]
@@ -140,7 +150,8 @@ def main(argv=None) -> dict:
     m, q = report["model"], report["analytic_vs_quadrature"]
     print(f"model, {m['pixels']} px x {m['frequencies']} freq x 3 ch: spectrum {m['spectrum_s']:.3f} s, "
           f"+ compact Jacobian {m['spectrum_and_compact_jacobian_s']:.3f} s, + full Jacobian "
-          f"{m['spectrum_and_full_jacobian_s']:.3f} s (goal {m['goal_spectrum_and_jacobian_s']:.2f} s)")
+          f"{m['spectrum_and_full_jacobian_s']:.3f} s (goal {m['goal_spectrum_and_jacobian_s']:.2f} s); plain AD "
+          f"{m['spectrum_and_compact_jacobian_by_plain_autodiff_s']:.3f} s")
     for r in q["rows"]:
         print(f"sigma={r['sigma']:<5} brute force h={r['grid_spacing']:.4f} ({r['grid_nodes']} nodes, err {r['quadrature_rel_error']:.1e}): "
               f"{r['quadrature_s_per_pixel'] * 1e3:.2f} ms/px vs analytic {r['analytic_s_per_pixel'] * 1e6:.2f} us/px: {r['speedup']:.0f}x")

@@ -22,3 +22,5 @@ def test_schlick_limits_and_monotone():
 def test_cancel_then_restore_is_identity():
     a = np.array([0.2, 0.5])
     np.testing.assert_allclose(fresnel.restore(fresnel.cancel(a, 0.7), 0.7), a)
+    np.testing.assert_allclose(fresnel.cancel(a, 1.0), a)  # no change at normal incidence
+    assert float(fresnel.restore(1.0, 0.0)) == pytest.approx(1 / 0.06)  # grazing: everything reflects
