@@ -7,7 +7,10 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: help install test test-fast figures bench clean
+SIZE    ?= 128
+SAMPLES := paper mix pynchon eco crumpled tile bluebook brushed towel
+
+.PHONY: help install test test-fast figures data bench clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -29,6 +32,14 @@ test-fast: $(STAMP)  ## the unit tests only
 
 figures: $(STAMP)  ## execute every notebook in order, writing figures/ (PNG and PDF)
 	$(BIN)/python -m paper_repro.notebooks
+
+data: $(STAMP)  ## simulate every sample into data/NAME_$(SIZE).zarr (existing stores are kept)
+	@mkdir -p data
+	@for s in $(SAMPLES); do \
+	  if [ -d data/$${s}_$(SIZE).zarr ]; then echo "data/$${s}_$(SIZE).zarr exists"; \
+	  else $(BIN)/paper-repro simulate $$s --size $(SIZE) --out data/$${s}_$(SIZE).zarr || exit 1; fi; \
+	done
+	$(BIN)/paper-repro data verify
 
 bench: $(STAMP)  ## benchmarks, report in figures/benchmark.json
 	$(BIN)/python -m paper_repro.bench --out figures/benchmark.json

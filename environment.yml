@@ -21,6 +21,7 @@ dependencies:
   - nbclient>=0.10
   - nbformat>=5.10
   - ipykernel>=6.29
+  - tifffile>=2024.1
   - pytest>=8.0
   - hypothesis>=6.100
   - pip:

@@ -6,6 +6,10 @@ Subcommands:
   (Sec. 4.3), one 8-bit PNG per photo, with ``listing.json`` saying which photo each belongs to;
   ``--frames N`` also writes each pattern's thresholded binary frame sequence (Sec. 4.2) as a
   bit-packed ``.npz``.
+* ``paper-repro simulate NAME --size N --out STORE``: a simulated capture (:mod:`paper_repro.simulate`).
+* ``paper-repro import PHOTO_DIR --geometry FILE.yaml --out STORE``: a real capture
+  (:mod:`paper_repro.capture_io`); ``paper-repro export-photos STORE --out DIR`` the reverse.
+* ``paper-repro data verify``: the stores listed in ``data_manifest.yaml`` against its statistics.
 * ``paper-repro bench``: the benchmarks of :mod:`paper_repro.bench`.
 """
 
@@ -61,6 +65,70 @@ def _patterns(args) -> int:
     return 0
 
 
+def _simulate(args) -> int:
+    from .simulate.capture import simulate
+    from .store import StoreError, write
+
+    out = Path(args.out)
+    if out.exists() and not args.overwrite:
+        print(f"error: {out} exists; pass --overwrite to replace it", file=sys.stderr)
+        return 2
+    try:
+        ds = simulate(args.name, args.size, seed=args.seed, progress=not args.quiet)
+        write(ds, out, overwrite=args.overwrite)
+    except (ValueError, StoreError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"wrote {out}")
+    return 0
+
+
+def _import(args) -> int:
+    from .capture_io import ImportError_, import_capture
+    from .store import StoreError, write
+
+    try:
+        ds = import_capture(args.photo_dir, args.geometry)
+        write(ds, args.out, overwrite=args.overwrite)
+    except (ImportError_, StoreError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"imported {ds.sizes['photo']} photos ({ds.sizes['y']}x{ds.sizes['x']}) into {args.out}")
+    return 0
+
+
+def _export_photos(args) -> int:
+    from .capture_io import export_capture
+    from .store import StoreError, open_capture
+
+    try:
+        export_capture(open_capture(args.store), args.out)
+    except StoreError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"wrote photos and geometry.yaml to {args.out}")
+    return 0
+
+
+def _data_verify(args) -> int:
+    from .manifest import verify
+
+    problems = verify(args.manifest, args.data)
+    for p in problems:
+        print(p, file=sys.stderr)
+    if not problems:
+        print("all datasets in the manifest verify")
+    return 1 if problems else 0
+
+
+def _data_summarize(args) -> int:
+    from .manifest import update
+
+    update(args.manifest, args.data, args.size)
+    print(f"updated {args.manifest}")
+    return 0
+
+
 def _bench(args) -> int:
     from . import bench
 
@@ -79,6 +147,37 @@ def main(argv=None) -> int:
     p.add_argument("--held-out", action="store_true", help="add the held-out verification frequencies")
     p.add_argument("--overwrite", action="store_true", help="replace the contents of an existing directory")
     p.set_defaults(func=_patterns)
+    s = sub.add_parser("simulate", help="simulate the capture of a material sample into a zarr store")
+    from .simulate.samples import GENERATORS
+
+    s.add_argument("name", choices=sorted(GENERATORS), help="sample to capture")
+    s.add_argument("--size", type=int, default=128, help="pixels per side (default 128)")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--out", required=True, help="output store (directory, .zarr)")
+    s.add_argument("--overwrite", action="store_true", help="replace an existing store")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=_simulate)
+    i = sub.add_parser("import", help="import a real capture: a folder of linear EXR / 16-bit TIFF photos and a geometry YAML")
+    i.add_argument("photo_dir")
+    i.add_argument("--geometry", required=True, help="geometry YAML (see paper_repro.capture_io)")
+    i.add_argument("--out", required=True, help="output capture store")
+    i.add_argument("--overwrite", action="store_true")
+    i.set_defaults(func=_import)
+    e = sub.add_parser("export-photos", help="write a capture store's photos as EXR files plus geometry.yaml")
+    e.add_argument("store")
+    e.add_argument("--out", required=True)
+    e.set_defaults(func=_export_photos)
+    d = sub.add_parser("data", help="datasets of data_manifest.yaml")
+    dsub = d.add_subparsers(dest="data_command", required=True)
+    v = dsub.add_parser("verify", help="check every generated store against the manifest's summary statistics")
+    v.add_argument("--manifest", default="data_manifest.yaml")
+    v.add_argument("--data", default="data", help="directory holding the stores")
+    v.set_defaults(func=_data_verify)
+    u = dsub.add_parser("summarize", help="write the statistics of the generated stores into the manifest")
+    u.add_argument("--manifest", default="data_manifest.yaml")
+    u.add_argument("--data", default="data")
+    u.add_argument("--size", type=int, default=128)
+    u.set_defaults(func=_data_summarize)
     b = sub.add_parser("bench", help="run the benchmarks (see python -m paper_repro.bench --help)")
     b.add_argument("rest", nargs=argparse.REMAINDER)
     b.set_defaults(func=_bench)

@@ -1,0 +1,100 @@
+"""``data_manifest.yaml``: the datasets, how they are made, and the statistics they must reproduce.
+
+Each entry names its sample, size, seed, store, the CLI call and make target that produce it, and
+``summary``: rounded statistics of the store (mean DC spectrum and mean window photo per channel,
+mean ground-truth albedos) that :func:`verify` recomputes. :func:`summarize` computes them.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .store import StoreError, open_capture
+
+TOLERANCE = 1e-4
+
+
+def summarize(ds) -> dict:
+    """Summary statistics of a capture store (rounded floats)."""
+    dc = ds.spectrum.isel(frequency=0, part=0).mean(("y", "x")).values
+    win = ds.photos.isel(photo=int(np.flatnonzero(ds.photo_kind.values == 1)[0])).mean(("y", "x")).values
+    r = lambda a: [round(float(v), 6) for v in np.atleast_1d(a)]
+    return {
+        "mean_dc": r(dc),
+        "mean_window_photo": r(win),
+        "mean_a_d": r(ds.a_d.mean(("y", "x")).values),
+        "mean_a_s": r(ds.a_s.mean(("y", "x")).values),
+        "mean_sigma": r(ds.sigma.mean().values)[0],
+    }
+
+
+def load(path="data_manifest.yaml") -> dict:
+    return yaml.safe_load(Path(path).read_text())
+
+
+def verify(manifest="data_manifest.yaml", data="data") -> list[str]:
+    """Problems found: stores missing or invalid, statistics that differ from the manifest's."""
+    problems = []
+    for entry in load(manifest).get("datasets", []):
+        path = Path(data) / entry["store"]
+        try:
+            ds = open_capture(path)
+        except StoreError as exc:
+            problems.append(f"{entry['id']}: {exc}")
+            continue
+        for key in ("sample", "size", "seed"):
+            if ds.attrs.get(key) != entry[key]:
+                problems.append(f"{entry['id']}: store has {key} = {ds.attrs.get(key)!r}, manifest says {entry[key]!r}")
+        got = summarize(ds)
+        for key, want in entry.get("summary", {}).items():
+            if not np.allclose(got[key], want, atol=TOLERANCE, rtol=0):
+                problems.append(f"{entry['id']}: {key} is {got[key]}, manifest says {want}")
+    return problems
+
+
+STANDS_IN_FOR = {
+    "paper": "the sheet of white paper of the monitor calibration (App. A)",
+    "mix": "MIX (Sec. 8, Fig. 6-7): paper, cardboard, tape, pencil marks, steep slopes",
+    "pynchon": "PYNCHON: worn glossy plastic book cover, scratches and scuffs, heavy-tailed lobes",
+    "eco": "ECO: heavy paper jacket with debossed letters, a shiny swirl, very wide specular",
+    "crumpled": "CRUMPLED: crumpled paper with near-mirror tape (sigma near 0.004)",
+    "tile": "TILE: moderately specular tile, repeating texture, steep holes",
+    "bluebook": "BLUEBOOK (Fig. 8): worn laminated book cover, laptop screen",
+    "brushed": "failure case of Fig. 11: anisotropic brushed metal",
+    "towel": "failure case of Fig. 11: towel with self-shadowing",
+}
+
+
+def entry(name: str, size: int, seed: int = 0, summary: dict | None = None) -> dict:
+    """The manifest entry of sample ``name`` at ``size``."""
+    store = f"{name}_{size}.zarr"
+    return {
+        "id": f"{name}_{size}",
+        "stands_in_for": STANDS_IN_FOR[name],
+        "sample": name,
+        "size": size,
+        "seed": seed,
+        "generator": "paper_repro.simulate.capture.simulate (default Quadrature, Camera)",
+        "store": store,
+        "make": f"make data SIZE={size}",
+        "cli": f"paper-repro simulate {name} --size {size} --seed {seed} --out data/{store}",
+        "summary": summary or {},
+    }
+
+
+def update(manifest="data_manifest.yaml", data="data", size: int = 128) -> dict:
+    """Rewrite the manifest's entries for ``size`` with the statistics of the stores in ``data``."""
+    path = Path(manifest)
+    doc = load(path) if path.exists() else {"schema_version": 1, "datasets": []}
+    keep = [e for e in doc.get("datasets", []) if e.get("size") != size]
+    new = []
+    for name in STANDS_IN_FOR:
+        ds = open_capture(Path(data) / f"{name}_{size}.zarr")
+        new.append(entry(name, size, int(ds.attrs["seed"]), summarize(ds)))
+    doc["datasets"] = keep + new
+    header = path.read_text().split("schema_version")[0] if path.exists() else ""
+    path.write_text(header + yaml.safe_dump({"schema_version": doc.get("schema_version", 1), "datasets": doc["datasets"]}, sort_keys=False, width=120))
+    return doc

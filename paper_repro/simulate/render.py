@@ -1,0 +1,404 @@
+r"""The simulator's quadrature: photos as integrals of the physical reflectance over the screen.
+
+A pixel seeing the sample point :math:`p` records (Eq. 1, with the true reflectance)
+
+.. math::  L = \int_{\text{screen}} f_r(\omega_i(x), \omega_o)\,(n^\top\omega_i)^+\,V(p, \omega_i)\,
+           E\big(\tfrac{x - x_0}{d}\big)\,S(x)\,\frac{d}{D(x)^3}\,dx
+
+(:math:`d/D^3` turns screen area into solid angle, :math:`V` is self-shadowing, :math:`E` the
+panel's angular emission, :math:`S` the radiance of the LCD image, piecewise constant over its
+pixels). The integrand is split, by linearity, into
+
+* a **smooth part** (Lambert, and specular lobes wider than ``switch_std`` screen units):
+  sampled on a global grid of nodes and integrated as its Catmull-Rom interpolant against the
+  exact LCD image, :math:`\sum_n f(x_n) W_{n}`, :math:`W_n = \int \phi_n(x) S(x) dx` computed once
+  per photo from the full-resolution LCD image (fourth-order accurate in the node spacing, with
+  every LCD pixel and 8-bit level of the pattern kept);
+* **narrow specular lobes**: each of the two mixture lobes on its own grid around the mirror
+  point, laid out along the lobe's axes (through the Jacobian of the exact screen ->
+  half-vector-plane map) to +-``local_radius`` standard deviations, against the continuous
+  pattern (see :func:`screen_radiance`). Accurate down to sigma = 0.004 (Blinn exponent 60 000),
+  except where a lobe straddles the screen's edge (first-order there; the window is 0.7%).
+
+None of this uses the analytic model's Gaussians: node placement only needs the mirror point.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import brdf
+from .display import Display
+
+
+# --- photos: what the screen shows --------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Extra:
+    """A non-sinusoidal screen image: 'window', 'black', 'white', 'disk' (centre x, y, radius in
+    screen units) or 'square' (centre x, y, half side)."""
+
+    kind: str
+    params: tuple = ()
+
+    @property
+    def name(self) -> str:
+        if not self.params:
+            return self.kind
+        return self.kind + "_" + "_".join(f"{v:+.3f}" for v in self.params)
+
+
+@dataclass(frozen=True)
+class PhotoSet:
+    """Photos of one capture: four phase photos per frequency of ``frequencies`` (in that order,
+    k = 0..3, Sec. 4.3), then the ``extras``."""
+
+    frequencies: tuple = ()
+    extras: tuple = ()
+
+    @property
+    def n_photos(self) -> int:
+        return 4 * len(self.frequencies) + len(self.extras)
+
+    def names(self) -> list[str]:
+        out = [f"w{w[0]:+04d}{w[1]:+04d}_k{k}" for w in self.frequencies for k in range(4)]
+        return out + [e.name for e in self.extras]
+
+
+def _levels(x, photos: PhotoSet, aspect: float):
+    """Grey levels in [0, 1] of every photo at screen points ``x`` (..., 2): (..., n_photos)."""
+    w = jnp.exp(-0.5 * (x[..., 0] ** 2 + (aspect * x[..., 1]) ** 2))
+    cols = []
+    if photos.frequencies:
+        om = jnp.asarray(np.array(photos.frequencies, dtype=np.float32))
+        th = x @ om.T  # (..., F)
+        s, c = jnp.sin(th), jnp.cos(th)
+        # sin(th + k pi/2) = s, c, -s, -c
+        ph = jnp.stack([s, c, -s, -c], axis=-1).reshape(th.shape[:-1] + (4 * len(photos.frequencies),))
+        cols.append(w[..., None] * jnp.maximum(ph, 0.0))
+    for e in photos.extras:
+        if e.kind == "window":
+            v = w
+        elif e.kind == "black":
+            v = jnp.zeros_like(w)
+        elif e.kind == "white":
+            v = jnp.ones_like(w)
+        elif e.kind == "disk":
+            cx, cy, r = e.params
+            v = (((x[..., 0] - cx) ** 2 + (x[..., 1] - cy) ** 2) <= r * r).astype(w.dtype)
+        elif e.kind == "square":
+            cx, cy, hs = e.params
+            v = ((jnp.abs(x[..., 0] - cx) <= hs) & (jnp.abs(x[..., 1] - cy) <= hs)).astype(w.dtype)
+        else:
+            raise ValueError(f"unknown screen image kind {e.kind!r}")
+        cols.append(v[..., None])
+    return jnp.concatenate(cols, axis=-1)
+
+
+def _shown(levels, display: Display):
+    """Exposure-averaged radiance (relative to white) of grey levels: 8-bit rounding, then the
+    thresholded binary frames (Sec. 4.2) and the panel's black level."""
+    level8 = jnp.round(levels * 255.0)
+    on = jnp.clip(jnp.ceil(level8 / 255.0 * display.n_frames - 0.5), 0, display.n_frames) / display.n_frames
+    return display.black_level + (1.0 - display.black_level) * on
+
+
+def _snap(x, display: Display):
+    """LCD pixel centre under screen points ``x`` and whether they lie on the physical screen."""
+    hx, hy = np.pi, np.pi / display.aspect
+    dx, dy = 2 * hx / display.width_px, 2 * hy / display.height_px
+    col = jnp.floor((x[..., 0] + hx) / dx)
+    row = jnp.floor((x[..., 1] + hy) / dy)
+    inside = (col >= 0) & (col < display.width_px) & (row >= 0) & (row < display.height_px)
+    xc = jnp.stack([-hx + (col + 0.5) * dx, -hy + (row + 0.5) * dy], axis=-1)
+    return xc, inside
+
+
+def screen_radiance(x, photos: PhotoSet, display: Display, exact: bool = True):
+    """Relative radiance (full white = 1, before the angular profile) of every photo at ``x``.
+
+    ``exact``: the image as displayed, the pattern taken at the LCD pixel centre under each point,
+    rounded to 8 bits and shown through the binary frames. Otherwise the continuous pattern (with
+    the black level): what the local grids use, since their nodes cannot resolve pixel edges or
+    level steps; over a lobe a few pixels wide the pixel grid blurs by sinc(omega pixel / 2) =
+    0.9985 at omega = 57, and the level steps (1/180 of white) average out. The global grid keeps
+    both exactly."""
+    xc, inside = _snap(x, display)
+    if exact:
+        lit = _shown(_levels(xc, photos, display.aspect), display)
+    else:
+        lit = display.black_level + (1.0 - display.black_level) * _levels(x, photos, display.aspect)
+    return jnp.where(inside[..., None], lit, 0.0)
+
+
+# --- global grid with Catmull-Rom weights --------------------------------------------------
+
+
+def _catmull_rom(s):
+    a = jnp.abs(s)
+    return jnp.where(a < 1, 1.5 * a**3 - 2.5 * a**2 + 1, jnp.where(a < 2, -0.5 * a**3 + 2.5 * a**2 - 4 * a + 2, 0.0))
+
+
+@dataclass(frozen=True)
+class Quadrature:
+    """Quadrature settings (screen units). Specular lobes with screen std below ``switch_std`` get
+    their own grid (+-``local_radius`` stds, spacing <= ``local_step`` stds and fine enough for
+    ``omega_max``: above the highest captured frequency (40, 40), 57 rad per unit, towards the
+rectified patterns' second harmonic); wider lobes and
+    Lambert use the global grid: spacing ``global_spacing`` / 2 for lobes narrower than
+    ``coarse_std``, ``global_spacing`` otherwise (Catmull-Rom error below 1e-3 of the lobe's mass,
+    measured in 1-D). Local grid sizes come from ``local_sizes`` (one compiled shape each)."""
+
+    global_spacing: float = 0.1
+    coarse_std: float = 0.3
+    switch_std: float = 0.25
+    local_radius: float = 4.5
+    local_step: float = 0.5
+    omega_max: float = 80.0
+    local_sizes: tuple = (19, 23, 27, 35, 43, 51)
+
+    def local_size(self, s_max: float) -> int:
+        """Nodes per axis for a lobe of screen std ``s_max``: spacing <= local_step stds and
+        <= 2 pi / (omega_max + 6 / s) screen units (trapezoid aliasing below e^-18)."""
+        h_u = min(self.local_step, 2 * np.pi / (self.omega_max * s_max + 6.0))
+        need = int(np.ceil(2 * self.local_radius / h_u)) + 1
+        return next((n for n in self.local_sizes if n >= need), self.local_sizes[-1])
+
+    def refined(self) -> "Quadrature":
+        """Twice as fine and a little wider (for convergence checks)."""
+        return Quadrature(self.global_spacing / 2, self.coarse_std, self.switch_std, self.local_radius + 0.5,
+                          self.local_step / 2, self.omega_max, tuple(2 * n - 1 for n in self.local_sizes))
+
+
+@dataclass(frozen=True, eq=False)
+class ScreenWeights:
+    """Global nodes ``x`` (Ny, Nx, 2) and their weights ``W`` (Ny * Nx, n_photos) for one display."""
+
+    nodes: np.ndarray
+    W: np.ndarray
+    photos: PhotoSet = field(repr=False)
+
+
+def screen_weights(photos: PhotoSet, display: Display, quad: Quadrature, block_rows: int = 120) -> ScreenWeights:
+    r""":math:`W_{n,j} = \int \phi_n(x) S_j(x)\,dx` for Catmull-Rom node functions on the global grid,
+    from the full-resolution LCD image of every photo (separable: :math:`\Phi_y^\top S_j \Phi_x`)."""
+    hx, hy = np.pi, np.pi / display.aspect
+    h = quad.global_spacing
+    nx, ny = int(np.ceil(hx / h)) + 2, int(np.ceil(hy / h)) + 2
+    gx, gy = np.arange(-nx, nx + 1) * h, np.arange(-ny, ny + 1) * h
+    cx, cy = display.pixel_centres()
+    px, py = 2 * hx / display.width_px, 2 * hy / display.height_px
+    Phx = np.asarray(_catmull_rom((cx[:, None] - gx[None, :]) / h), dtype=np.float32) * px  # (W, Nx)
+    Phy = np.asarray(_catmull_rom((cy[:, None] - gy[None, :]) / h), dtype=np.float32) * py  # (H, Ny)
+    W = np.zeros((len(gy), len(gx), photos.n_photos), dtype=np.float32)
+    X = np.stack(np.meshgrid(cx, cy), -1).astype(np.float32)  # (H, W, 2), row 0 at the top
+    f = jax.jit(lambda x: _shown(_levels(x, photos, display.aspect), display))
+    for r0 in range(0, display.height_px, block_rows):
+        S = np.asarray(f(jnp.asarray(X[r0 : r0 + block_rows])))  # (rows, W, J)
+        W += np.einsum("ry,rxj,xn->ynj", Phy[r0 : r0 + block_rows], S, Phx, optimize=True)
+    G = np.stack(np.meshgrid(gx, gy), -1)
+    return ScreenWeights(G.reshape(-1, 2).astype(np.float32), W.reshape(-1, photos.n_photos), photos)
+
+
+# --- the integrand ---------------------------------------------------------------------------
+
+
+class Surface(NamedTuple):
+    """Per-pixel ground truth (leading axis = pixels): albedos (3), glossiness, kurtosis, unit
+    normal (3), anisotropy ratio and tangent angle, and horizon elevations (n_azimuths) for
+    self-shadowing (all -pi/2 for none)."""
+
+    a_d: jnp.ndarray
+    a_s: jnp.ndarray
+    sigma: jnp.ndarray
+    gamma: jnp.ndarray
+    normal: jnp.ndarray
+    aniso: jnp.ndarray
+    phi: jnp.ndarray
+    horizon: jnp.ndarray
+
+
+class Frame(NamedTuple):
+    T: jnp.ndarray
+    t: jnp.ndarray
+    ns: jnp.ndarray
+    E: jnp.ndarray
+
+
+def _visibility(wi, horizon):
+    """Soft visibility of direction ``wi`` (..., N, 3) under per-pixel horizon elevations (..., A)."""
+    n_az = horizon.shape[-1]
+    az = jnp.arctan2(wi[..., 1], wi[..., 0])
+    elev = jnp.arcsin(jnp.clip(wi[..., 2], -1, 1))
+    f = (az / (2 * jnp.pi) % 1.0) * n_az
+    i0 = jnp.floor(f).astype(jnp.int32) % n_az
+    i1 = (i0 + 1) % n_az
+    t = f - jnp.floor(f)
+    hz = jnp.take_along_axis(horizon, i0, -1) * (1 - t) + jnp.take_along_axis(horizon, i1, -1) * t
+    return jnp.clip((elev - hz) / 0.02 + 0.5, 0.0, 1.0)
+
+
+def _integrand(x, surf: Surface, p, frame: Frame, display: Display, lobe_mask, with_diffuse: bool,
+               with_specular: bool = True, shadows: bool = True, lobe: int | None = None):
+    """Lambertian and specular radiance densities per unit screen area, ``(dif, spec)`` each
+    (B, N), at screen points x (B, N, 2) lit by full white, to be multiplied by ``a_d`` and
+    ``a_s``. ``lobe_mask`` (B, 2) selects the mixture lobes; the static flags skip work that a
+    chunk of pixels does not need. Component-wise, so that XLA fuses it into few loops."""
+    T, t = frame.T, frame.t
+    x1, x2 = x[..., 0], x[..., 1]
+    pc = [p[:, c, None] for c in range(3)]
+    v = [T[c, 0] * x1 + T[c, 1] * x2 + t[c] - pc[c] for c in range(3)]
+    D2 = v[0] ** 2 + v[1] ** 2 + v[2] ** 2
+    inv_D = jax.lax.rsqrt(D2)
+    wi = jnp.stack([vc * inv_D for vc in v], -1)
+    d = jnp.sum((p - t) * frame.ns, -1)[:, None]
+    x0 = (p - t) @ T
+    geometry = display.emission((x1 - x0[:, 0, None]) / d, (x2 - x0[:, 1, None]) / d) * d * inv_D**3
+    if shadows:
+        geometry = geometry * _visibility(wi, surf.horizon)
+    n = surf.normal
+    zero = jnp.zeros_like(x1)
+    dif = jnp.maximum(wi[..., 0] * n[:, 0, None] + wi[..., 1] * n[:, 1, None] + wi[..., 2] * n[:, 2, None], 0.0) / jnp.pi * geometry if with_diffuse else zero
+    spec = zero
+    if with_specular:
+        wo = frame.E - p
+        wo = wo / jnp.linalg.norm(wo, axis=-1, keepdims=True)
+        frame_n = brdf.tangent_frame(n, surf.phi)
+        for l, s_l in enumerate(brdf.kurtosis_sigmas(surf.sigma, surf.gamma)):
+            if lobe is not None and l != lobe:
+                continue
+            f_l = brdf.specular_lobe(wi, wo[:, None, :], frame_n[:, None, :, :], s_l[:, None], surf.aniso[:, None])
+            spec = spec + 0.5 * f_l * lobe_mask[:, l, None]
+        spec = spec * geometry
+    return dif, spec
+
+
+def _half_vector_map(x, p, frame_n, wo, frame: Frame):
+    """Exact screen -> half-vector-plane map y = B^T H / (n.H) (App. C's T), B = tangent rows."""
+    X = frame.T @ x + frame.t
+    wi = (X - p) / jnp.linalg.norm(X - p)
+    H = wi + wo
+    return (frame_n[:2] @ H) / (frame_n[2] @ H)
+
+
+def _local_grids(surf: Surface, p, frame: Frame, radius: float, n_nodes: int):
+    """For each mixture lobe: grid nodes (B, 2, n^2, 2), node weight (B, 2), the lobe's largest
+    screen std (B, 2), and whether its mirror ray reaches the screen (B,)."""
+    wo = frame.E - p
+    wo = wo / jnp.linalg.norm(wo, axis=-1, keepdims=True)
+    n = surf.normal
+    r = 2 * jnp.sum(n * wo, -1, keepdims=True) * n - wo
+    d = jnp.sum((p - frame.t) * frame.ns, -1)
+    approach = -jnp.sum(r * frame.ns, -1)
+    hits = approach > 1e-3
+    dist = jnp.where(hits, d / jnp.where(hits, approach, 1.0), 1.0)
+    xs = (p + dist[:, None] * r - frame.t) @ frame.T  # mirror points (B, 2)
+    frame_n = brdf.tangent_frame(n, surf.phi)
+    J = jax.vmap(jax.jacfwd(_half_vector_map), in_axes=(0, 0, 0, 0, None))(xs, p, frame_n, wo, frame)  # (B, 2, 2)
+    detJ = J[:, 0, 0] * J[:, 1, 1] - J[:, 0, 1] * J[:, 1, 0]
+    Jinv = jnp.stack([jnp.stack([J[:, 1, 1], -J[:, 0, 1]], -1), jnp.stack([-J[:, 1, 0], J[:, 0, 0]], -1)], -2) / detJ[:, None, None]
+    u = jnp.linspace(-radius, radius, n_nodes)
+    U = jnp.stack(jnp.meshgrid(u, u), -1).reshape(-1, 2)  # (n^2, 2)
+    hu = u[1] - u[0]
+    nodes, weights, widths = [], [], []
+    for s_l in brdf.kurtosis_sigmas(surf.sigma, surf.gamma):
+        A = Jinv * jnp.stack([s_l * surf.aniso, s_l / surf.aniso], -1)[:, None, :]  # columns scaled (B, 2, 2)
+        nodes.append(xs[:, None, :] + U @ jnp.swapaxes(A, -1, -2))
+        detA = jnp.abs(A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0])
+        weights.append(detA * hu**2)
+        widths.append(jnp.sqrt(jnp.max(jnp.sum(A**2, axis=-2), axis=-1)))  # longest column ~ largest std
+    return jnp.stack(nodes, 1), jnp.stack(weights, 1), jnp.stack(widths, 1), hits
+
+
+def _render_chunk(surf: Surface, p, frame: Frame, use, gnodes, W, display: Display, photos: PhotoSet,
+                  radius: float, n_nodes: int, spec_global: bool, local: tuple, shadows: bool):
+    """Photos (B, n_photos, 3) of a chunk; ``use`` (B, 2): lobes integrated on their own grids."""
+    dif, spec = _integrand(jnp.broadcast_to(gnodes, p.shape[:1] + gnodes.shape), surf, p, frame, display,
+                           (~use).astype(p.dtype), True, spec_global, shadows)
+    out = (dif @ W)[..., None] * surf.a_d[:, None, :]
+    spec_sum = spec @ W if spec_global else 0.0
+    if any(local):
+        nodes, weights, _, _ = _local_grids(surf, p, frame, radius, n_nodes)
+        for l in range(2):
+            if not local[l]:
+                continue
+            onehot = jnp.zeros((p.shape[0], 2), p.dtype).at[:, l].set(use[:, l].astype(p.dtype))
+            _, sl = _integrand(nodes[:, l], surf, p, frame, display, onehot, False, True, shadows, lobe=l)
+            lit = screen_radiance(nodes[:, l], photos, display, exact=False)
+            spec_sum = spec_sum + jnp.einsum("bn,bnj->bj", sl * weights[:, l, None], lit)
+    return out + jnp.asarray(spec_sum)[..., None] * surf.a_s[:, None, :]
+
+
+_render_chunk_jit = jax.jit(
+    _render_chunk, static_argnames=("display", "photos", "radius", "n_nodes", "spec_global", "local", "shadows")
+)
+_local_grids_jit = jax.jit(_local_grids, static_argnames=("radius", "n_nodes"))
+
+
+def _as_surface(surf: Surface, sl, pad) -> Surface:
+    return Surface(*(jnp.asarray(np.pad(np.asarray(v[sl], np.float32), [(0, pad)] + [(0, 0)] * (np.ndim(v) - 1), mode="edge")) for v in surf))
+
+
+def render(surf: Surface, points, setup, display: Display, photos: PhotoSet, quad: Quadrature = Quadrature(),
+           weights: tuple | None = None, camera=None, chunk: int = 256, progress=None) -> np.ndarray:
+    """Radiance (P, n_photos, 3) reflected towards the camera by every point of ``points`` (P, 3)
+    under every photo of ``photos``; ``camera`` overrides ``setup.E`` (new views). ``weights``
+    (the pair of :func:`weights_for`) are computed if not given.
+
+    The work per chunk of pixels follows what the chunk needs: lobes narrower than
+    ``quad.switch_std`` on their own grids (sized for the widest of them), the rest on the
+    global grid; no specular or shadow terms where there are none."""
+    coarse, fine = weights_for(photos, display, quad) if weights is None else weights
+    E = setup.E if camera is None else np.asarray(camera, dtype=np.float64)
+    frame = Frame(*(jnp.asarray(v, jnp.float32) for v in (setup.T, setup.t, setup.screen_normal, E)))
+    points = np.asarray(points, dtype=np.float32)
+    P = len(points)
+    if points.ndim != 2 or points.shape[1] != 3 or any(np.shape(v)[0] != P for v in surf):
+        raise ValueError(f"points must be (P, 3) and every surface map must have P = {P} rows")
+    out = np.empty((P, photos.n_photos, 3), dtype=np.float32)
+    grids = [(jnp.asarray(g.nodes), jnp.asarray(g.W)) for g in (coarse, fine)]
+    # Which lobes get their own grids, and how fine; then sort the pixels by grid size so that
+    # each chunk compiles (and pays) for what its pixels need.
+    widths, hits = [], []
+    for i in range(0, P, chunk):
+        sl = slice(i, min(i + chunk, P))
+        pad = chunk - (sl.stop - sl.start)
+        _, _, w_, h_ = _local_grids_jit(_as_surface(surf, sl, pad), jnp.asarray(np.pad(points[sl], [(0, pad), (0, 0)], mode="edge")), frame, quad.local_radius, 3)
+        widths.append(np.asarray(w_)[: sl.stop - sl.start])
+        hits.append(np.asarray(h_)[: sl.stop - sl.start])
+    widths, hits = np.concatenate(widths), np.concatenate(hits)
+    specular = np.asarray(surf.a_s).max(axis=-1) > 0
+    use_all = hits[:, None] & (widths < quad.switch_std) & specular[:, None]
+    need = np.array([quad.local_size(float(w[u].max())) if u.any() else 0 for w, u in zip(widths, use_all)])
+    fine_needed = np.any(specular[:, None] & ~use_all & (widths < quad.coarse_std), axis=1)
+    order = np.lexsort((need, fine_needed))
+    for i in range(0, P, chunk):
+        idx = order[i : i + chunk]
+        pad = chunk - len(idx)
+        idx_p = np.pad(idx, (0, pad), mode="edge")  # pad the last chunk: one compiled shape per variant
+        part = Surface(*(jnp.asarray(np.asarray(v, np.float32)[idx_p]) for v in surf))
+        pts = jnp.asarray(points[idx_p])
+        use = use_all[idx_p]
+        local = tuple(bool(np.any(use[:, l])) for l in range(2))
+        n_nodes = int(need[idx_p].max()) if any(local) else 3
+        spec_global = bool(np.any(specular[idx_p][:, None] & ~use))
+        shadows = bool(np.any(np.asarray(part.horizon) > -np.pi / 2 + 1e-6))
+        gnodes, W = grids[int(fine_needed[idx_p].any())]
+        res = _render_chunk_jit(part, pts, frame, jnp.asarray(use), gnodes, W, display, photos,
+                                quad.local_radius, n_nodes, spec_global, local, shadows)
+        out[idx] = np.asarray(res)[: len(idx)]
+        if progress is not None:
+            progress(len(idx))
+    return out
+
+
+def weights_for(photos: PhotoSet, display: Display, quad: Quadrature = Quadrature()) -> tuple:
+    """The (coarse, fine) global weights of ``photos``: spacing ``global_spacing`` and half of it."""
+    fine = Quadrature(quad.global_spacing / 2)
+    return screen_weights(photos, display, quad), screen_weights(photos, display, fine)

@@ -1,0 +1,129 @@
+"""Data stores: xarray Datasets in zarr v3 stores, validated on open, written atomically.
+
+Schemas (``attrs['kind']``):
+
+* ``capture``: ``photos`` (photo, y, x, channel) in camera units [0, 1] (1 = saturated);
+  ``spectrum`` (frequency, y, x, channel, part) the combined complex measurements (part 0 real,
+  1 imaginary; Sec. 4.3); optionally the geometric ``calibration`` photo (y, x, channel); and in
+  simulated captures the ground truth ``a_d``, ``a_s`` (y, x, channel), ``sigma``, ``gamma``,
+  ``height`` (y, x), ``normal`` (y, x, component) and the relighting photos ``relight`` (view,
+  light, y, x, channel).
+  Geometry, monitor, camera and generator settings are attributes (JSON-compatible).
+
+Strings stay out of arrays (zarr 3): photo kinds are integer codes (:data:`PHOTO_KINDS`), names
+are attributes. Every store carries ``schema_version``.
+"""
+
+from __future__ import annotations
+
+import shutil
+import uuid
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+SCHEMA_VERSION = 1
+PHOTO_KINDS = {"phase": 0, "window": 1, "black": 2}
+
+CAPTURE_VARIABLES = {
+    "photos": ("photo", "y", "x", "channel"),
+    "spectrum": ("frequency", "y", "x", "channel", "part"),
+}
+TRUTH_VARIABLES = {
+    "a_d": ("y", "x", "channel"),
+    "a_s": ("y", "x", "channel"),
+    "sigma": ("y", "x"),
+    "gamma": ("y", "x"),
+    "normal": ("y", "x", "component"),
+    "height": ("y", "x"),
+    "relight": ("view", "light", "y", "x", "channel"),
+}
+"""Ground truth and relighting photos: only in simulated captures (all or none)."""
+CAPTURE_COORDS = ("photo_kind", "omega_x", "omega_y", "phase_k", "freq_x", "freq_y", "held_out", "x", "y")
+REQUIRED_ATTRS = ("setup", "photo_names", "size")
+
+
+class StoreError(ValueError):
+    """A store is missing, invalid, or would be overwritten."""
+
+
+def encoding(ds: xr.Dataset, chunk: int = 64) -> dict:
+    """Chunks small in y/x, whole along every other dimension."""
+    enc = {}
+    for name, var in ds.data_vars.items():
+        enc[name] = {"chunks": tuple(min(chunk, n) if d in ("y", "x") else n for d, n in zip(var.dims, var.shape))}
+    return enc
+
+
+def write(ds: xr.Dataset, path, overwrite: bool = False) -> Path:
+    """Write ``ds`` to the zarr v3 store ``path`` atomically: into a temporary sibling, then
+    renamed into place. An existing store is replaced only with ``overwrite``."""
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise StoreError(f"{path} exists; pass overwrite=True (--overwrite) to replace it")
+    tmp = path.with_name(f".{path.name}.tmp-{uuid.uuid4().hex[:8]}")
+    try:
+        ds.to_zarr(tmp, mode="w-", zarr_format=3, encoding=encoding(ds), consolidated=False)
+        if path.exists():
+            old = path.with_name(f".{path.name}.old-{uuid.uuid4().hex[:8]}")
+            path.rename(old)
+            tmp.rename(path)
+            shutil.rmtree(old)
+        else:
+            tmp.rename(path)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp)
+    return path
+
+
+def validate_capture(ds: xr.Dataset) -> list[str]:
+    """Problems with a capture Dataset (empty when valid)."""
+    problems = []
+    if ds.attrs.get("kind") != "capture":
+        problems.append(f"attrs['kind'] is {ds.attrs.get('kind')!r}, expected 'capture'")
+    if ds.attrs.get("schema_version") != SCHEMA_VERSION:
+        problems.append(f"schema_version is {ds.attrs.get('schema_version')!r}, expected {SCHEMA_VERSION}")
+    simulated = any(v in ds for v in TRUTH_VARIABLES)
+    optional = {"calibration": ("y", "x", "channel")}
+    for name, dims in {**CAPTURE_VARIABLES, **(TRUTH_VARIABLES if simulated else {}), **optional}.items():
+        if name not in ds:
+            if name not in optional:
+                problems.append(f"missing variable {name!r}" + (" (a simulated capture needs all ground truth)" if name in TRUTH_VARIABLES else ""))
+        elif ds[name].dims != dims:
+            problems.append(f"{name} has dims {ds[name].dims}, expected {dims}")
+    for c in CAPTURE_COORDS:
+        if c not in ds.coords:
+            problems.append(f"missing coordinate {c!r}")
+    for a in REQUIRED_ATTRS:
+        if a not in ds.attrs:
+            problems.append(f"missing attribute {a!r}")
+    if problems:
+        return problems
+    if ds.sizes["y"] != ds.sizes["x"]:
+        problems.append(f"the pixel grid must be square, got {ds.sizes['y']} x {ds.sizes['x']}")
+    n_phase = int((ds.photo_kind == PHOTO_KINDS["phase"]).sum())
+    if n_phase != 4 * int((ds.freq_x ** 2 + ds.freq_y ** 2 > 0).sum()):
+        problems.append(f"{n_phase} phase photos do not make four per non-zero frequency")
+    for name in ("photos", "spectrum") + (("a_d", "sigma", "normal") if simulated else ()):
+        if not bool(np.isfinite(ds[name]).all()):
+            problems.append(f"{name} contains NaN or infinite values")
+    if simulated and (bool((ds.sigma <= 0).any()) or bool((ds.gamma < 1).any())):
+        problems.append("ground truth has sigma <= 0 or gamma < 1")
+    return problems
+
+
+def open_capture(path) -> xr.Dataset:
+    """Open and validate a capture store; raises :class:`StoreError` saying what is wrong."""
+    path = Path(path)
+    if not path.exists():
+        raise StoreError(f"no store at {path}")
+    try:
+        ds = xr.open_zarr(path, consolidated=False)
+    except Exception as exc:  # noqa: BLE001 - report any reader failure as an invalid store
+        raise StoreError(f"{path} is not a readable zarr store: {exc}") from exc
+    problems = validate_capture(ds)
+    if problems:
+        raise StoreError(f"{path} is not a valid capture store: " + "; ".join(problems))
+    return ds
