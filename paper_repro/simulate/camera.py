@@ -23,11 +23,13 @@ class Camera:
 
     def expose(self, radiance, rng: np.random.Generator) -> np.ndarray:
         """Photo values in [0, 1] from radiance (any shape); 1.0 means saturated."""
-        e = np.clip(np.asarray(radiance, np.float64), 0, None) / self.full_scale * self.full_well
-        e = e + rng.normal(size=e.shape) * np.sqrt(e + self.read_noise**2)
+        e = np.clip(np.asarray(radiance, np.float32), 0, None) * np.float32(self.full_well / self.full_scale)
+        e += rng.standard_normal(size=e.shape, dtype=np.float32) * np.sqrt(e + np.float32(self.read_noise**2))
         levels = 2**self.bits - 1
-        dn = np.clip(np.round(e / self.full_well * levels), 0, levels)
-        return (dn / levels).astype(np.float32)
+        e *= np.float32(levels / self.full_well)
+        np.clip(np.round(e, out=e), 0, levels, out=e)
+        e /= np.float32(levels)
+        return e
 
     def noise_std(self, value) -> np.ndarray:
         """Standard deviation of a photo value (in [0, 1] units) at mean ``value``."""

@@ -33,6 +33,9 @@ LIGHTS = ((0.0, 0.0, 0.5), (-1.3, 0.5, 0.5), (1.1, -0.6, 0.5))
 
 VIEWS = ("capture", "rotated90", "rotated180", "grazing")
 
+BLOCK = 65536
+"""Pixels rendered and exposed at a time (bounds the memory of large captures)."""
+
 RELIGHT_OMEGA_MAX = 20.0
 """Frequency the local grids resolve for disk and square images (their edges are integrated by
 the global grid's exact weights, or to first order where a narrow lobe straddles one)."""
@@ -112,10 +115,24 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
     bar = tqdm(total=P * (2 + len(views)), desc=f"simulate {name} {size}x{size}", unit="px", disable=not progress)
     tick = bar.update
 
+    # The capture photos, in blocks of pixels (memory: two float32 copies of a block's photos).
     weights = render.weights_for(photos, disp, quad)
-    rad = render.render(surf, points, setup, disp, photos, quad, weights, progress=tick)
     ambient = camera.ambient * (surf.a_d + 0.05 * surf.a_s)  # constant over the photos: cancels (Sec. 4.3)
-    shots = camera.expose(rad + ambient[:, None, :], rng)  # (P, n_photos, 3)
+    F = len(photos.frequencies)
+    freqs = np.array([(0, 0)] + list(photos.frequencies))
+    shots = np.empty((photos.n_photos, P, 3), np.float32)
+    spectrum = np.empty((len(freqs), P, 3, 2), np.float32)
+    for i in range(0, P, BLOCK):
+        sl = slice(i, min(i + BLOCK, P))
+        part = render.Surface(*(v[sl] for v in surf))
+        rad = render.render(part, points[sl], setup, disp, photos, quad, weights, progress=tick)
+        shot = camera.expose(rad + ambient[sl, None, :], rng)  # (B, n_photos, 3)
+        shots[:, sl] = shot.transpose(1, 0, 2)
+        z = shot[:, : 4 * F].reshape(-1, F, 4, 3)
+        Z = np.concatenate([patterns.combine_dc(shot[:, 4 * F], shot[:, 4 * F + 1])[:, None],
+                            patterns.combine_phases(z[:, :, 0], z[:, :, 1], z[:, :, 2], z[:, :, 3])], axis=1)  # (B, F+1, 3)
+        spectrum[:, sl, :, 0], spectrum[:, sl, :, 1] = Z.real.transpose(1, 0, 2), Z.imag.transpose(1, 0, 2)
+        del rad, shot, z, Z
     relight = np.empty((len(views), len(LIGHTS), P, 3), np.float32)
     # disks and squares carry no fine sinusoids: the local grids need not resolve 57 rad per unit
     quad_lit = dataclasses.replace(quad, omega_max=RELIGHT_OMEGA_MAX)
@@ -125,13 +142,6 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
     cal = render.render(calibration_surface(size), points, setup, disp, calib, quad_lit, render.weights_for(calib, disp, quad_lit), progress=tick)
     calibration = camera.expose(cal[:, 0, :] + camera.ambient * 0.8, rng)
     bar.close()
-
-    F = len(photos.frequencies)
-    z = shots[:, : 4 * F, :].reshape(P, F, 4, 3)
-    Z = patterns.combine_phases(z[:, :, 0], z[:, :, 1], z[:, :, 2], z[:, :, 3])  # (P, F, 3)
-    dc = patterns.combine_dc(shots[:, 4 * F], shots[:, 4 * F + 1])  # (P, 3)
-    Z = np.concatenate([dc[:, None], Z], axis=1)
-    freqs = np.array([(0, 0)] + list(photos.frequencies))
     n_capture = len(patterns.capture_frequencies())
 
     img = lambda a: a.reshape((size, size) + a.shape[1:])
@@ -139,8 +149,8 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
     kinds = ["phase"] * (4 * F) + ["window", "black"]
     ds = xr.Dataset(
         {
-            "photos": (("photo", "y", "x", "channel"), shots.transpose(1, 0, 2).reshape(-1, size, size, 3)),
-            "spectrum": (("frequency", "y", "x", "channel", "part"), np.stack([Z.real, Z.imag], -1).astype(np.float32).transpose(1, 0, 2, 3).reshape(len(freqs), size, size, 3, 2)),
+            "photos": (("photo", "y", "x", "channel"), shots.reshape(-1, size, size, 3)),
+            "spectrum": (("frequency", "y", "x", "channel", "part"), spectrum.reshape(len(freqs), size, size, 3, 2)),
             "a_d": (("y", "x", "channel"), sample.a_d.astype(np.float32)),
             "a_s": (("y", "x", "channel"), sample.a_s.astype(np.float32)),
             "sigma": (("y", "x"), sample.sigma.astype(np.float32)),
