@@ -39,7 +39,7 @@ data: $(STAMP)  ## simulate every sample into data/NAME_$(SIZE).zarr (existing s
 	  if [ -d data/$${s}_$(SIZE).zarr ]; then echo "data/$${s}_$(SIZE).zarr exists"; \
 	  else $(BIN)/paper-repro simulate $$s --size $(SIZE) --out data/$${s}_$(SIZE).zarr || exit 1; fi; \
 	done
-	$(BIN)/paper-repro data verify
+	$(BIN)/paper-repro data verify --size $(SIZE)
 
 bench: $(STAMP)  ## benchmarks, report in figures/benchmark.json
 	$(BIN)/python -m paper_repro.bench --out figures/benchmark.json

@@ -10,6 +10,8 @@ Sections of the report:
   33 frequencies x 3 channels, processed in chunks (issue goal: spectrum + Jacobian for 512x512
   pixels in <= 2 s on a 2-core CPU); also the compact Jacobian by plain forward-mode AD through
   the whole spectrum, the alternative to :func:`paper_repro.model.geometric_jacobian`'s rule.
+* ``simulate``: a whole simulated capture (issue goals: 256x256 in <= 3 min, 1024x1024 in <= 45
+  min, peak memory <= 4 GiB).
 * ``analytic_vs_quadrature``: the analytic spectrum against brute-force uniform-grid integration
   of Eq. (9) at matched accuracy (the coarsest grid whose error is <= 1e-3 of the pixel's
   spectral peak, measured against the adaptive reference), per glossiness (paper Sec. 6:
@@ -127,12 +129,33 @@ def bench_quadrature(per_pixel_analytic_s: float, n_pixels: int = 8, tol: float 
     return {"tolerance": tol, "rows": rows, "min_speedup": min(r["speedup"] for r in rows), "goal_speedup": 1000.0}
 
 
+def bench_simulate(sample: str, size: int) -> dict:
+    """Wall time and peak memory of one whole simulated capture (all photos, relighting views and
+    the calibration photo), in a fresh process so that its peak memory is its own."""
+    import subprocess
+    import sys
+
+    code = (
+        "import json, resource, time\n"
+        "from paper_repro.simulate.capture import simulate\n"
+        f"t0 = time.perf_counter(); ds = simulate({sample!r}, {size}, progress=False)\n"
+        "print(json.dumps({'seconds': time.perf_counter() - t0, 'photos': ds.sizes['photo'], "
+        "'peak_rss_gib': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    res = json.loads(out.stdout.strip().splitlines()[-1])
+    goal_s = {256: 180.0, 1024: 45 * 60.0}.get(size)
+    return {"sample": sample, "size": size, **res, "goal_seconds": goal_s, "goal_peak_rss_gib": 4.0}
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=512, help="pixels per side for the model throughput")
     ap.add_argument("--chunk", type=int, default=16384, help="pixels per jitted call")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--out", type=Path, default=Path("figures/benchmark.json"))
+    ap.add_argument("--simulate-sizes", type=int, nargs="*", default=[256], help="capture sizes to simulate (1024: about 40 min)")
+    ap.add_argument("--simulate-sample", default="pynchon")
     args = ap.parse_args(argv)
     report = {
         "machine": {"platform": platform.platform(), "cpus": os.cpu_count(), "jax": jax.__version__, "device": str(jax.devices()[0])},
@@ -140,6 +163,7 @@ def main(argv=None) -> dict:
     }
     per_pixel = report["model"]["spectrum_s"] / report["model"]["pixels"]
     report["analytic_vs_quadrature"] = bench_quadrature(per_pixel)
+    report["simulate"] = [bench_simulate(args.simulate_sample, n) for n in args.simulate_sizes]
     # Merge into an existing report (other benchmarks write their own sections).
     old = json.loads(args.out.read_text()) if args.out.exists() else {}
     old.update(report)
@@ -155,6 +179,9 @@ def main(argv=None) -> dict:
     for r in q["rows"]:
         print(f"sigma={r['sigma']:<5} brute force h={r['grid_spacing']:.4f} ({r['grid_nodes']} nodes, err {r['quadrature_rel_error']:.1e}): "
               f"{r['quadrature_s_per_pixel'] * 1e3:.2f} ms/px vs analytic {r['analytic_s_per_pixel'] * 1e6:.2f} us/px: {r['speedup']:.0f}x")
+    for r in report["simulate"]:
+        print(f"simulate {r['sample']} {r['size']}x{r['size']} ({r['photos']} photos + relighting + calibration): "
+              f"{r['seconds']:.0f} s (goal {r['goal_seconds']} s), peak {r['peak_rss_gib']:.2f} GiB (goal 4)")
     print(f"report written to {args.out}")
     return report
 

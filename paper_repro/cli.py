@@ -113,11 +113,11 @@ def _export_photos(args) -> int:
 def _data_verify(args) -> int:
     from .manifest import verify
 
-    problems = verify(args.manifest, args.data)
+    problems = verify(args.manifest, args.data, args.size)
     for p in problems:
         print(p, file=sys.stderr)
     if not problems:
-        print("all datasets in the manifest verify")
+        print("every dataset of the manifest" + (f" of size {args.size}" if args.size else "") + " verifies")
     return 1 if problems else 0
 
 
@@ -172,6 +172,7 @@ def main(argv=None) -> int:
     v = dsub.add_parser("verify", help="check every generated store against the manifest's summary statistics")
     v.add_argument("--manifest", default="data_manifest.yaml")
     v.add_argument("--data", default="data", help="directory holding the stores")
+    v.add_argument("--size", type=int, default=None, help="only the datasets of this size")
     v.set_defaults(func=_data_verify)
     u = dsub.add_parser("summarize", help="write the statistics of the generated stores into the manifest")
     u.add_argument("--manifest", default="data_manifest.yaml")

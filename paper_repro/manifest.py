@@ -35,10 +35,14 @@ def load(path="data_manifest.yaml") -> dict:
     return yaml.safe_load(Path(path).read_text())
 
 
-def verify(manifest="data_manifest.yaml", data="data") -> list[str]:
-    """Problems found: stores missing or invalid, statistics that differ from the manifest's."""
+def verify(manifest="data_manifest.yaml", data="data", size: int | None = None) -> list[str]:
+    """Problems found: stores missing or invalid, statistics that differ from the manifest's
+    (only the entries of ``size`` when given; a manifest with no such entry is a problem too)."""
     problems = []
-    for entry in load(manifest).get("datasets", []):
+    entries = [e for e in load(manifest).get("datasets", []) if size is None or e["size"] == size]
+    if not entries:
+        return [f"{manifest} lists no datasets" + (f" of size {size}" if size else "")]
+    for entry in entries:
         path = Path(data) / entry["store"]
         try:
             ds = open_capture(path)

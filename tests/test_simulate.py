@@ -275,3 +275,4 @@ def test_cli_simulate_import_and_verify(tmp_path, monkeypatch):
     for e, n_problems in ((good, 0), (bad, 1)):
         (tmp_path / "m.yaml").write_text(yaml.safe_dump({"schema_version": 1, "datasets": [e]}))
         assert len(manifest.verify(tmp_path / "m.yaml", tmp_path)) == n_problems
+    assert manifest.verify(tmp_path / "m.yaml", tmp_path, size=16) == [f"{tmp_path / 'm.yaml'} lists no datasets of size 16"]

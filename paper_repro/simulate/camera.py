@@ -16,7 +16,7 @@ import numpy as np
 @dataclass(frozen=True)
 class Camera:
     full_scale: float = 1.5  # radiance (white screen = 1) that saturates the sensor
-    full_well: float = 30000.0  # electrons at full scale
+    full_well: float = 60000.0  # electrons at full scale (a Canon 5D Mark II holds about 60 000)
     read_noise: float = 4.0  # electrons
     bits: int = 14
     ambient: float = 0.002  # ambient radiance reaching the sample (relative to a white screen)

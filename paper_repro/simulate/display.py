@@ -52,8 +52,7 @@ class Display:
         """Exposure-averaged relative radiance of 8-bit ``level8`` shown by thresholded binary frames:
         the fraction of frames k with (k + 1/2)/n < level/255, lifted by the black level (Sec. 4.2).
         The display's gamma drops out: each frame is pure black or pure white."""
-        h = np.asarray(level8, dtype=np.float64) / 255.0
-        on = np.clip(np.ceil(h * self.n_frames - 0.5), 0, self.n_frames) / self.n_frames
+        on = jnp.clip(jnp.ceil(jnp.asarray(level8) / 255.0 * self.n_frames - 0.5), 0, self.n_frames) / self.n_frames
         return self.black_level + (1.0 - self.black_level) * on
 
     def pixel_centres(self) -> tuple[np.ndarray, np.ndarray]:

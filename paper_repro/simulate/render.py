@@ -12,7 +12,7 @@ pixels). The integrand is split, by linearity, into
 * a **smooth part** (Lambert, and specular lobes wider than ``switch_std`` screen units):
   sampled on a global grid of nodes and integrated as its Catmull-Rom interpolant against the
   exact LCD image, :math:`\sum_n f(x_n) W_{n}`, :math:`W_n = \int \phi_n(x) S(x) dx` computed once
-  per photo from the full-resolution LCD image (fourth-order accurate in the node spacing, with
+  per photo from the full-resolution LCD image (third-order accurate in the node spacing, with
   every LCD pixel and 8-bit level of the pattern kept);
 * **narrow specular lobes**: each of the two mixture lobes on its own grid around the mirror
   point, laid out along the lobe's axes (through the Jacobian of the exact screen ->
@@ -25,7 +25,7 @@ None of this uses the analytic model's Gaussians: node placement only needs the 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import jax
@@ -102,38 +102,22 @@ def _levels(x, photos: PhotoSet, aspect: float):
 
 
 def _shown(levels, display: Display):
-    """Exposure-averaged radiance (relative to white) of grey levels: 8-bit rounding, then the
-    thresholded binary frames (Sec. 4.2) and the panel's black level."""
-    level8 = jnp.round(levels * 255.0)
-    on = jnp.clip(jnp.ceil(level8 / 255.0 * display.n_frames - 0.5), 0, display.n_frames) / display.n_frames
-    return display.black_level + (1.0 - display.black_level) * on
+    """Exposure-averaged radiance (relative to white) of grey levels in [0, 1]: rounded to 8 bits,
+    then shown by the thresholded binary frames over the panel's black level (Sec. 4.2)."""
+    return display.shown(jnp.round(levels * 255.0))
 
 
-def _snap(x, display: Display):
-    """LCD pixel centre under screen points ``x`` and whether they lie on the physical screen."""
+def screen_radiance(x, photos: PhotoSet, display: Display):
+    """Relative radiance (full white = 1, before the angular profile) of every photo at screen
+    points ``x`` (..., 2): the continuous pattern above the panel's black level, zero off the screen.
+
+    This is what the local grids integrate: their nodes cannot resolve LCD pixel edges or the
+    level steps of 8-bit images shown through binary frames. Over a lobe a few pixels wide the
+    pixel grid only blurs by sinc(omega pixel / 2) = 0.9985 at omega = 57, and the level steps
+    (1/180 of white) average out; the global grid keeps both exactly (:func:`screen_weights`)."""
     hx, hy = np.pi, np.pi / display.aspect
-    dx, dy = 2 * hx / display.width_px, 2 * hy / display.height_px
-    col = jnp.floor((x[..., 0] + hx) / dx)
-    row = jnp.floor((x[..., 1] + hy) / dy)
-    inside = (col >= 0) & (col < display.width_px) & (row >= 0) & (row < display.height_px)
-    xc = jnp.stack([-hx + (col + 0.5) * dx, -hy + (row + 0.5) * dy], axis=-1)
-    return xc, inside
-
-
-def screen_radiance(x, photos: PhotoSet, display: Display, exact: bool = True):
-    """Relative radiance (full white = 1, before the angular profile) of every photo at ``x``.
-
-    ``exact``: the image as displayed, the pattern taken at the LCD pixel centre under each point,
-    rounded to 8 bits and shown through the binary frames. Otherwise the continuous pattern (with
-    the black level): what the local grids use, since their nodes cannot resolve pixel edges or
-    level steps; over a lobe a few pixels wide the pixel grid blurs by sinc(omega pixel / 2) =
-    0.9985 at omega = 57, and the level steps (1/180 of white) average out. The global grid keeps
-    both exactly."""
-    xc, inside = _snap(x, display)
-    if exact:
-        lit = _shown(_levels(xc, photos, display.aspect), display)
-    else:
-        lit = display.black_level + (1.0 - display.black_level) * _levels(x, photos, display.aspect)
+    inside = (jnp.abs(x[..., 0]) <= hx) & (jnp.abs(x[..., 1]) <= hy)
+    lit = display.black_level + (1.0 - display.black_level) * _levels(x, photos, display.aspect)
     return jnp.where(inside[..., None], lit, 0.0)
 
 
@@ -178,16 +162,16 @@ rectified patterns' second harmonic); wider lobes and
 
 @dataclass(frozen=True, eq=False)
 class ScreenWeights:
-    """Global nodes ``x`` (Ny, Nx, 2) and their weights ``W`` (Ny * Nx, n_photos) for one display."""
+    """Global nodes (N, 2) and their weights ``W`` (N, n_photos) for one display and photo set."""
 
     nodes: np.ndarray
     W: np.ndarray
-    photos: PhotoSet = field(repr=False)
 
 
 def screen_weights(photos: PhotoSet, display: Display, quad: Quadrature, block_rows: int = 120) -> ScreenWeights:
     r""":math:`W_{n,j} = \int \phi_n(x) S_j(x)\,dx` for Catmull-Rom node functions on the global grid,
-    from the full-resolution LCD image of every photo (separable: :math:`\Phi_y^\top S_j \Phi_x`)."""
+    from the full-resolution LCD image of every photo (separable: :math:`\Phi_y^\top S_j \Phi_x`):
+    each LCD pixel's 8-bit level shown through the binary frames (:func:`_shown`)."""
     hx, hy = np.pi, np.pi / display.aspect
     h = quad.global_spacing
     nx, ny = int(np.ceil(hx / h)) + 2, int(np.ceil(hy / h)) + 2
@@ -203,7 +187,7 @@ def screen_weights(photos: PhotoSet, display: Display, quad: Quadrature, block_r
         S = np.asarray(f(jnp.asarray(X[r0 : r0 + block_rows])))  # (rows, W, J)
         W += np.einsum("ry,rxj,xn->ynj", Phy[r0 : r0 + block_rows], S, Phx, optimize=True)
     G = np.stack(np.meshgrid(gx, gy), -1)
-    return ScreenWeights(G.reshape(-1, 2).astype(np.float32), W.reshape(-1, photos.n_photos), photos)
+    return ScreenWeights(G.reshape(-1, 2).astype(np.float32), W.reshape(-1, photos.n_photos))
 
 
 # --- the integrand ---------------------------------------------------------------------------
@@ -330,7 +314,7 @@ def _render_chunk(surf: Surface, p, frame: Frame, use, gnodes, W, display: Displ
                 continue
             onehot = jnp.zeros((p.shape[0], 2), p.dtype).at[:, l].set(use[:, l].astype(p.dtype))
             _, sl = _integrand(nodes[:, l], surf, p, frame, display, onehot, False, True, shadows, lobe=l)
-            lit = screen_radiance(nodes[:, l], photos, display, exact=False)
+            lit = screen_radiance(nodes[:, l], photos, display)
             spec_sum = spec_sum + jnp.einsum("bn,bnj->bj", sl * weights[:, l, None], lit)
     return out + jnp.asarray(spec_sum)[..., None] * surf.a_s[:, None, :]
 
