@@ -110,21 +110,26 @@ def evaluate(g: Gaussian, x: Float[ArrayLike, "... 2"]) -> Float[Array, "..."]:
     return g.c * jnp.exp(-0.5 * quad2(inv2(g.S), r))
 
 
-def product(g1: Gaussian, g2: Gaussian) -> Gaussian:
-    r"""The product of two Gaussians, itself a Gaussian (Sec. 6, "closedness under multiplication").
-
-    With :math:`\Sigma = S_1 + S_2`:
+def log_product(g1: Gaussian, g2: Gaussian):
+    r"""The product of two Gaussians (positive ``c``) as ``(log c, m, S)`` (Sec. 6, "closedness
+    under multiplication"). With :math:`\Sigma = S_1 + S_2`:
     :math:`S = S_1 \Sigma^{-1} S_2`, :math:`m = S_2\Sigma^{-1} m_1 + S_1\Sigma^{-1} m_2`,
-    :math:`c = c_1 c_2 \exp(-\frac12 (m_1-m_2)^\top \Sigma^{-1} (m_1-m_2))`.
-    This form never subtracts large quadratic terms, so it stays accurate in
-    float32 for very narrow lobes (sigma = 0.004) next to the wide window.
+    :math:`\log c = \log c_1 + \log c_2 - \frac12 (m_1-m_2)^\top \Sigma^{-1} (m_1-m_2)`.
+    This form never subtracts large quadratic terms, so it stays accurate in float32 for very
+    narrow lobes (sigma = 0.004) next to the wide window; the log keeps far-off products finite.
     """
     Sinv = inv2(g1.S + g2.S)
     S = g1.S @ Sinv @ g2.S
     S = 0.5 * (S + jnp.swapaxes(S, -1, -2))
     m = matvec2(g2.S @ Sinv, g1.m) + matvec2(g1.S @ Sinv, g2.m)
-    c = g1.c * g2.c * jnp.exp(-0.5 * quad2(Sinv, g1.m - g2.m))
-    return Gaussian(c, m, S)
+    log_c = jnp.log(g1.c) + jnp.log(g2.c) - 0.5 * quad2(Sinv, g1.m - g2.m)
+    return log_c, m, S
+
+
+def product(g1: Gaussian, g2: Gaussian) -> Gaussian:
+    """The product of two Gaussians with positive ``c``, itself a Gaussian (see :func:`log_product`)."""
+    log_c, m, S = log_product(g1, g2)
+    return Gaussian(jnp.exp(log_c), m, S)
 
 
 def integral(g: Gaussian) -> Float[Array, "..."]:

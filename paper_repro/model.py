@@ -172,19 +172,8 @@ def specular_transform_params(q, pixels: PixelGeometry, frame: ScreenFrame):
     n = tangent_normal(q[..., 2], q[..., 3])
     sigma, gamma = jnp.exp(q[..., 0]), 1.0 + jnp.exp(q[..., 1])
     lobes, hits = specular.screen_lobes(pixels.p, n, pixels.omega_o, sigma, gamma, frame.T, frame.t, frame.screen_normal)
-    we = G.expand(pixels.we)
-    # Product of normalised lobe (weight 1/2) and N_WE, in log form (see gaussians.product):
-    Sinv = G.inv2(lobes.S + we.S)
-    S = lobes.S @ Sinv @ we.S
-    S = 0.5 * (S + jnp.swapaxes(S, -1, -2))
-    m = G.matvec2(we.S @ Sinv, lobes.m) + G.matvec2(lobes.S @ Sinv, we.m)
-    ell = (
-        jnp.log(0.5)
-        + jnp.log(we.c)
-        - 0.5 * jnp.log(G.det2(lobes.S))
-        - 0.5 * G.quad2(Sinv, lobes.m - we.m)
-        + 0.5 * jnp.log(G.det2(S))
-    )
+    log_c, m, S = G.log_product(lobes, G.expand(pixels.we))
+    ell = jnp.log(2 * jnp.pi) + log_c + 0.5 * jnp.log(G.det2(S))  # log of the transform at 0
     return ell, m, S, hits
 
 

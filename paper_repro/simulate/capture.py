@@ -33,7 +33,7 @@ LIGHTS = ((0.0, 0.0, 0.5), (-1.3, 0.5, 0.5), (1.1, -0.6, 0.5))
 
 VIEWS = ("capture", "rotated90", "rotated180", "grazing")
 
-BLOCK = 65536
+BLOCK = 16384
 """Pixels rendered and exposed at a time (bounds the memory of large captures)."""
 
 RELIGHT_OMEGA_MAX = 20.0
