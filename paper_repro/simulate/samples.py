@@ -96,14 +96,12 @@ def _base(n, a_d, a_s, sigma, gamma):
     )
 
 
-def _mix(m, key, maps, value):
-    """Set ``maps[key]`` to ``value`` where the mask ``m`` (0..1) is on."""
-    m = np.clip(m, 0, 1)
-    v = np.asarray(value, float)
-    if maps[key].ndim == 3:
-        maps[key] = m[..., None] * v + (1 - m[..., None]) * maps[key]
-    else:
-        maps[key] = m * v + (1 - m) * maps[key]
+def _paint(maps, mask, **values):
+    """Blend each map named in ``values`` towards its value where ``mask`` (0..1) is on."""
+    m = np.clip(mask, 0, 1)
+    for key, value in values.items():
+        w = m[..., None] if maps[key].ndim == 3 else m
+        maps[key] = w * np.asarray(value, float) + (1 - w) * maps[key]
 
 
 # --- the samples ----------------------------------------------------------------------------
@@ -123,21 +121,13 @@ def mix(n, seed=0):
     X, Y = _grid(n)
     maps = _base(n, [0.78, 0.77, 0.74], 0.03, 0.25, 1.3)  # paper
     card = (X < -0.1) & (Y > -0.6)
-    _mix(card, "a_d", maps, [0.46, 0.33, 0.2])
-    _mix(card, "a_s", maps, 0.05)
-    _mix(card, "sigma", maps, 0.15)
+    _paint(maps, card, a_d=[0.46, 0.33, 0.2], a_s=0.05, sigma=0.15)
     tape = (np.abs(Y - 0.15 - 0.2 * X) < 0.14) & (X > -0.8)
-    _mix(tape, "a_s", maps, 0.9)
-    _mix(tape, "sigma", maps, 0.006)
-    _mix(tape, "gamma", maps, 1.2)
+    _paint(maps, tape, a_s=0.9, sigma=0.006, gamma=1.2)
     pencil = _lines(rng, n, 7, 1.5 * n / 256, 0.5) * (~tape)
-    _mix(pencil, "a_d", maps, [0.25, 0.25, 0.27])
-    _mix(pencil, "a_s", maps, 0.35)
-    _mix(pencil, "sigma", maps, 0.07)
+    _paint(maps, pencil, a_d=[0.25, 0.25, 0.27], a_s=0.35, sigma=0.07)
     marker = ((X - 0.55) ** 2 + (Y + 0.5) ** 2 < 0.03)
-    _mix(marker, "a_d", maps, [0.05, 0.25, 0.1])
-    _mix(marker, "a_s", maps, [0.2, 0.6, 0.3])  # coloured specular of marker ink
-    _mix(marker, "sigma", maps, 0.04)
+    _paint(maps, marker, a_d=[0.05, 0.25, 0.1], a_s=[0.2, 0.6, 0.3], sigma=0.04)  # coloured specular of ink
     h = 0.012 * ndimage.gaussian_filter(card.astype(float), 1.0) + 0.004 * ndimage.gaussian_filter(tape.astype(float), 1.0)
     h += 0.03 * np.clip((X - 0.35) / 0.15, 0, 1) * (Y < -0.2)  # a steep fold
     h += 0.002 * _noise(rng, n, 0.03)
@@ -151,7 +141,7 @@ def pynchon(n, seed=0):
     X, Y = _grid(n)
     print_ = (_noise(rng, n, 0.15) > 0.1).astype(float)
     maps = _base(n, [0.7, 0.6, 0.45], 0.8, 0.02, 2.5)
-    _mix(ndimage.gaussian_filter(print_, 1.0), "a_d", maps, [0.6, 0.12, 0.1])
+    _paint(maps, ndimage.gaussian_filter(print_, 1.0), a_d=[0.6, 0.12, 0.1])
     scuff = np.clip(_noise(rng, n, 0.08, 2) * 1.5, 0, 1)
     maps["sigma"] = 0.015 + 0.05 * scuff
     scratches = _lines(rng, n, 40, 0.8 * n / 256, 0.8)
@@ -166,12 +156,10 @@ def eco(n, seed=0):
     maps = _base(n, [0.55, 0.62, 0.45], 0.3, 0.28, 1.5)
     r, th = np.hypot(X + 0.2, Y + 0.3), np.arctan2(Y + 0.3, X + 0.2)
     swirl = np.exp(-0.5 * ((r - 0.08 * (th + np.pi) - 0.1) / 0.03) ** 2) * (r < 0.7)
-    _mix(swirl, "a_s", maps, 0.8)
-    _mix(swirl, "sigma", maps, 0.03)
-    _mix(swirl, "a_d", maps, [0.7, 0.6, 0.2])
+    _paint(maps, swirl, a_s=0.8, sigma=0.03, a_d=[0.7, 0.6, 0.2])
     letters = _letters(n)
     maps["height"] = -0.004 * letters + 0.0008 * _noise(rng, n, 0.05)
-    _mix(letters, "a_d", maps, [0.35, 0.42, 0.3])
+    _paint(maps, letters, a_d=[0.35, 0.42, 0.3])
     return Sample("eco", **maps, description="ECO: debossed letters, shiny swirl, very wide specular")
 
 
@@ -183,10 +171,7 @@ def crumpled(n, seed=0):
     ridges = np.abs(_noise(rng, n, 0.12, 3))
     maps["height"] = 0.03 * _noise(rng, n, 0.2, 2) - 0.012 * ridges
     tape = ((np.abs(X - 0.3) < 0.25) & (np.abs(Y - 0.35) < 0.12)) | ((np.abs(X + 0.4) < 0.15) & (np.abs(Y + 0.3) < 0.3))
-    _mix(tape, "a_s", maps, 1.0)
-    _mix(tape, "sigma", maps, 0.004)
-    _mix(tape, "gamma", maps, 1.1)
-    _mix(tape, "a_d", maps, [0.7, 0.7, 0.66])
+    _paint(maps, tape, a_s=1.0, sigma=0.004, gamma=1.1, a_d=[0.7, 0.7, 0.66])
     return Sample("crumpled", **maps, description="CRUMPLED: crumpled paper and near-mirror tape")
 
 
@@ -196,10 +181,9 @@ def tile(n, seed=0):
     X, Y = _grid(n)
     maps = _base(n, [0.7, 0.68, 0.6], 0.5, 0.05, 1.6)
     motif = (np.sin(6 * np.pi * X) * np.sin(6 * np.pi * Y) > 0.3).astype(float)
-    _mix(ndimage.gaussian_filter(motif, 0.8), "a_d", maps, [0.15, 0.3, 0.55])
+    _paint(maps, ndimage.gaussian_filter(motif, 0.8), a_d=[0.15, 0.3, 0.55])
     grout = (np.abs(((X + 1) * 2) % 1 - 0.5) > 0.47) | (np.abs(((Y + 1) * 2) % 1 - 0.5) > 0.47)
-    _mix(grout, "a_s", maps, 0.05)
-    _mix(grout, "sigma", maps, 0.25)
+    _paint(maps, grout, a_s=0.05, sigma=0.25)
     holes = np.zeros((n, n))
     for c in rng.uniform(-0.8, 0.8, (6, 2)):
         holes = np.maximum(holes, np.clip(1 - np.hypot(X - c[0], Y - c[1]) / 0.06, 0, 1))
@@ -212,7 +196,7 @@ def bluebook(n, seed=0):
     rng = np.random.default_rng(seed)
     maps = _base(n, [0.08, 0.16, 0.45], 0.9, 0.008, 1.8)
     wear = np.clip(_noise(rng, n, 0.1, 2), 0, 1)
-    _mix(wear, "a_d", maps, [0.3, 0.35, 0.5])
+    _paint(maps, wear, a_d=[0.3, 0.35, 0.5])
     maps["sigma"] = 0.008 + 0.04 * wear
     grooves = _lines(rng, n, 25, 1.0 * n / 256, 0.5)
     maps["height"] = -0.002 * grooves + 0.0004 * _noise(rng, n, 0.1)
