@@ -22,6 +22,8 @@ dependencies:
   - nbformat>=5.10
   - ipykernel>=6.29
   - tifffile>=2024.1
+  - dask>=2024.6
+  - jaxopt>=0.8
   - pytest>=8.0
   - hypothesis>=6.100
   - pip:

@@ -131,14 +131,15 @@ def bench_quadrature(per_pixel_analytic_s: float, n_pixels: int = 8, tol: float 
 
 def bench_simulate(sample: str, size: int) -> dict:
     """Wall time and peak memory of one whole simulated capture (all photos, relighting views and
-    the calibration photo), in a fresh process so that its peak memory is its own."""
+    the calibration photo) written to a store, in a fresh process so that its peak memory is its own."""
     import subprocess
     import sys
 
     code = (
-        "import json, resource, time\n"
+        "import json, resource, tempfile, time\n"
         "from paper_repro.simulate.capture import simulate\n"
-        f"t0 = time.perf_counter(); ds = simulate({sample!r}, {size}, progress=False)\n"
+        "tmp = tempfile.TemporaryDirectory()\n"
+        f"t0 = time.perf_counter(); ds = simulate({sample!r}, {size}, progress=False, out=tmp.name + '/c.zarr')\n"
         "print(json.dumps({'seconds': time.perf_counter() - t0, 'photos': ds.sizes['photo'], "
         "'peak_rss_gib': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}))\n"
     )

@@ -67,15 +67,14 @@ def _patterns(args) -> int:
 
 def _simulate(args) -> int:
     from .simulate.capture import simulate
-    from .store import StoreError, write
+    from .store import StoreError
 
     out = Path(args.out)
     if out.exists() and not args.overwrite:
         print(f"error: {out} exists; pass --overwrite to replace it", file=sys.stderr)
         return 2
     try:
-        ds = simulate(args.name, args.size, seed=args.seed, progress=not args.quiet)
-        write(ds, out, overwrite=args.overwrite)
+        simulate(args.name, args.size, seed=args.seed, progress=not args.quiet, out=out, overwrite=args.overwrite)
     except (ValueError, StoreError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -32,7 +32,7 @@ def schlick(cos_theta, f0: float = F0):
 
 def cancel(a_s_observed, cos_theta, f0: float = F0):
     r"""Specular albedo with the capture geometry's Fresnel factor divided out (Sec. 5.2):
-    :math:`a_s = a_{obs}\,F_0 / F(	heta)`.
+    :math:`a_s = a_{obs}\,F_0 / F(\theta)`.
 
     The paper divides by Schlick's prediction; this project keeps the constant :math:`F_0` so that
     :math:`a_s` is the lobe strength *at normal incidence* (equal to the observed one there).
@@ -41,5 +41,5 @@ def cancel(a_s_observed, cos_theta, f0: float = F0):
 
 
 def restore(a_s, cos_theta, f0: float = F0):
-    r"""Specular lobe strength seen at a (new) geometry, :math:`a_s F(	heta) / F_0` (Sec. 5.3)."""
+    r"""Specular lobe strength seen at a (new) geometry, :math:`a_s F(\theta) / F_0` (Sec. 5.3)."""
     return a_s * schlick(cos_theta, f0) / f0

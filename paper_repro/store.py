@@ -16,6 +16,7 @@ are attributes. Every store carries ``schema_version``.
 
 from __future__ import annotations
 
+import contextlib
 import shutil
 import uuid
 from pathlib import Path
@@ -48,7 +49,11 @@ class StoreError(ValueError):
     """A store is missing, invalid, or would be overwritten."""
 
 
-def encoding(ds: xr.Dataset, chunk: int = 64) -> dict:
+CHUNK = 64
+"""Chunk length along y and x."""
+
+
+def encoding(ds: xr.Dataset, chunk: int = CHUNK) -> dict:
     """Chunks small in y/x, whole along every other dimension."""
     enc = {}
     for name, var in ds.data_vars.items():
@@ -56,15 +61,17 @@ def encoding(ds: xr.Dataset, chunk: int = 64) -> dict:
     return enc
 
 
-def write(ds: xr.Dataset, path, overwrite: bool = False) -> Path:
-    """Write ``ds`` to the zarr v3 store ``path`` atomically: into a temporary sibling, then
-    renamed into place. An existing store is replaced only with ``overwrite``."""
+@contextlib.contextmanager
+def atomic(path, overwrite: bool = False):
+    """Yield a temporary sibling of ``path`` to write a store into; on success it is renamed into
+    place (replacing an existing store only with ``overwrite``), on failure it is removed and
+    ``path`` is left as it was."""
     path = Path(path)
     if path.exists() and not overwrite:
         raise StoreError(f"{path} exists; pass overwrite=True (--overwrite) to replace it")
     tmp = path.with_name(f".{path.name}.tmp-{uuid.uuid4().hex[:8]}")
     try:
-        ds.to_zarr(tmp, mode="w-", zarr_format=3, encoding=encoding(ds), consolidated=False)
+        yield tmp
         if path.exists():
             old = path.with_name(f".{path.name}.old-{uuid.uuid4().hex[:8]}")
             path.rename(old)
@@ -75,7 +82,13 @@ def write(ds: xr.Dataset, path, overwrite: bool = False) -> Path:
     finally:
         if tmp.exists():
             shutil.rmtree(tmp)
-    return path
+
+
+def write(ds: xr.Dataset, path, overwrite: bool = False) -> Path:
+    """Write ``ds`` to the zarr v3 store ``path`` atomically (:func:`atomic`)."""
+    with atomic(path, overwrite) as tmp:
+        ds.to_zarr(tmp, mode="w-", zarr_format=3, encoding=encoding(ds), consolidated=False)
+    return Path(path)
 
 
 def validate_capture(ds: xr.Dataset) -> list[str]:

@@ -4,6 +4,7 @@ independence from the analytic model, samples, stores and the command line."""
 import re
 from pathlib import Path
 
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -87,16 +88,16 @@ def _spectra(ph, F):
 
 
 def test_quadrature_converged_down_to_sigma_0_004(convergence_case):
-    """Refining every grid (twice as fine, wider) changes the measured spectra by < 0.1% of the DC
-    (measured: 2.6e-4) and the window photo by < 0.1%, for glossiness from 0.004 (Blinn exponent
+    """Refining every grid (twice as fine, wider) changes the measured spectra, every phase photo
+    (relative to the DC) and the window photo by < 0.1% (measured 2.6e-4, 7.8e-4, 1e-5), for glossiness from 0.004 (Blinn exponent
     60 000) to 0.3."""
     a, b, F = convergence_case
     dc = np.abs(b[:, 4 * F] - b[:, 4 * F + 1])
     assert np.max(np.abs(_spectra(a, F) - _spectra(b, F)) / dc[:, None]) < 1e-3
     assert np.max(np.abs(a[:, 4 * F] - b[:, 4 * F]) / b[:, 4 * F]) < 1e-3
-    # single phase photos carry the rectified patterns' kinks (harmonics 2w, 4w, ... that the
-    # local grids do not resolve; they cancel in the combinations above): measured 1.2% at most
-    assert np.max(np.abs(a[:, : 4 * F] - b[:, : 4 * F]) / dc[:, None]) < 2e-2
+    # single phase photos carry the rectified patterns' kinks (harmonics 2w, 4w, ...; they cancel
+    # in the combinations above): measured 7.8e-4 with the band-limited local patterns
+    assert np.max(np.abs(a[:, : 4 * F] - b[:, : 4 * F]) / dc[:, None]) < 1e-3
 
 
 def test_mirror_like_point_sees_the_screen_at_its_mirror_point():
@@ -160,6 +161,31 @@ def test_capture_store_validates_and_round_trips(small_capture, tmp_path):
     store.write(ds.assign_attrs(seed=99), path, overwrite=True)
     assert store.open_capture(path).attrs["seed"] == 99
     assert not any(p.name.startswith(".") for p in tmp_path.iterdir())  # no temporaries left
+
+
+def test_streamed_store_equals_the_in_memory_capture(small_capture, tmp_path):
+    """simulate(out=...) writes band by band of rows into the store: the same photos and spectra
+    (same seed) as the capture built in memory; an existing store is not overwritten."""
+    path = tmp_path / "mix.zarr"
+    back = capture.simulate("mix", 12, seed=2, progress=False, out=path)
+    for v in ("photos", "spectrum", "relight", "calibration", "a_d"):
+        np.testing.assert_array_equal(back[v].values, small_capture[v].values)
+    with pytest.raises(store.StoreError, match="exists"):
+        capture.simulate("mix", 12, seed=2, progress=False, out=path)
+
+
+def test_band_limited_rectified_patterns():
+    """The truncated Fourier series of max(0, sin(theta + k pi/2)) approaches the exact phases
+    (error ~ 1/(pi N) at the kinks) and is exact where ``harmonics`` equals ``n_max``."""
+    th = jnp.linspace(-7.0, 7.0, 2001)
+    exact = render._rectified(th)
+    errs = [float(jnp.abs(render._rectified(th, jnp.full(th.shape, n), n + 1) - exact).max()) for n in (4, 16, 64)]
+    assert errs[0] > errs[1] > errs[2] and errs[2] < 3e-3
+    np.testing.assert_array_equal(render._rectified(th, jnp.full(th.shape, 5), 5), exact)
+    # away from the kinks (|sin| > 0.3) sixty-four harmonics agree to 1e-4
+    far = np.abs(np.sin(np.asarray(th)))[:, None] * np.ones(4) > 0.3
+    far &= np.abs(np.cos(np.asarray(th)))[:, None] > 0.3
+    assert float(np.abs(np.asarray(render._rectified(th, jnp.full(th.shape, 64), 65) - exact))[far].max()) < 1e-4
 
 
 def test_capture_physics(small_capture):

@@ -24,6 +24,7 @@ import xarray as xr
 
 from .. import patterns
 from ..setup import PRESETS, SampleGrid, Setup
+from .. import store
 from ..store import PHOTO_KINDS, SCHEMA_VERSION
 from . import brdf, display as displays, render, samples
 from .camera import Camera
@@ -96,8 +97,13 @@ def calibration_surface(n: int) -> render.Surface:
 
 
 def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = render.Quadrature(), progress: bool = True,
-             camera: Camera = Camera(), held_out: bool = True) -> xr.Dataset:
-    """Simulate the capture of sample ``name`` at ``size`` x ``size`` pixels (see module doc)."""
+             camera: Camera = Camera(), held_out: bool = True, out=None, overwrite: bool = False) -> xr.Dataset:
+    """Simulate the capture of sample ``name`` at ``size`` x ``size`` pixels (see module doc).
+
+    Without ``out`` the Dataset is returned in memory. With ``out`` (a path) it is written as a
+    capture store atomically (:func:`paper_repro.store.atomic`), the photos and spectra band by
+    band of ``store.CHUNK`` rows as they are rendered (memory bounded by one band), and the
+    opened store is returned."""
     from tqdm.auto import tqdm
 
     sample = samples.make(name, size, seed)
@@ -114,25 +120,9 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
     rng = np.random.default_rng(seed + 1_000_003)
     bar = tqdm(total=P * (2 + len(views)), desc=f"simulate {name} {size}x{size}", unit="px", disable=not progress)
     tick = bar.update
-
-    # The capture photos, in blocks of pixels (memory: two float32 copies of a block's photos).
-    weights = render.weights_for(photos, disp, quad)
     ambient = camera.ambient * (surf.a_d + 0.05 * surf.a_s)  # constant over the photos: cancels (Sec. 4.3)
-    F = len(photos.frequencies)
-    freqs = np.array([(0, 0)] + list(photos.frequencies))
-    shots = np.empty((photos.n_photos, P, 3), np.float32)
-    spectrum = np.empty((len(freqs), P, 3, 2), np.float32)
-    for i in range(0, P, BLOCK):
-        sl = slice(i, min(i + BLOCK, P))
-        part = render.Surface(*(v[sl] for v in surf))
-        rad = render.render(part, points[sl], setup, disp, photos, quad, weights, progress=tick)
-        shot = camera.expose(rad + ambient[sl, None, :], rng)  # (B, n_photos, 3)
-        shots[:, sl] = shot.transpose(1, 0, 2)
-        z = shot[:, : 4 * F].reshape(-1, F, 4, 3)
-        Z = np.concatenate([patterns.combine_dc(shot[:, 4 * F], shot[:, 4 * F + 1])[:, None],
-                            patterns.combine_phases(z[:, :, 0], z[:, :, 1], z[:, :, 2], z[:, :, 3])], axis=1)  # (B, F+1, 3)
-        spectrum[:, sl, :, 0], spectrum[:, sl, :, 1] = Z.real.transpose(1, 0, 2), Z.imag.transpose(1, 0, 2)
-        del rad, shot, z, Z
+
+    # Relighting and calibration photos (small: kept in memory).
     relight = np.empty((len(views), len(LIGHTS), P, 3), np.float32)
     # disks and squares carry no fine sinusoids: the local grids need not resolve 57 rad per unit
     quad_lit = dataclasses.replace(quad, omega_max=RELIGHT_OMEGA_MAX)
@@ -141,16 +131,72 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
         relight[v] = camera.expose(render.render(surf, points, vs, disp, lights, quad_lit, lw, progress=tick) + ambient[:, None, :], rng).transpose(1, 0, 2)
     cal = render.render(calibration_surface(size), points, setup, disp, calib, quad_lit, render.weights_for(calib, disp, quad_lit), progress=tick)
     calibration = camera.expose(cal[:, 0, :] + camera.ambient * 0.8, rng)
-    bar.close()
-    n_capture = len(patterns.capture_frequencies())
+    del cal
 
+    F = len(photos.frequencies)
+    freqs = np.array([(0, 0)] + list(photos.frequencies))
+    shape = {"photos": (photos.n_photos, size, size, 3), "spectrum": (len(freqs), size, size, 3, 2)}
+    ds = _dataset(name, sample, size, seed, setup, disp, camera, quad, photos, views, grid, normal, relight, calibration, freqs, shape)
+
+    weights = render.weights_for(photos, disp, quad)
+
+    def bands(put):
+        """Render the capture photos band by band of rows, in blocks of pixels, and ``put`` them."""
+        rows = max(1, min(size, store.CHUNK))
+        for y0 in range(0, size, rows):
+            y1 = min(y0 + rows, size)
+            lo, hi = y0 * size, y1 * size
+            shots = np.empty((hi - lo, photos.n_photos, 3), np.float32)
+            for i in range(lo, hi, BLOCK):
+                sl = slice(i, min(i + BLOCK, hi))
+                part = render.Surface(*(v[sl] for v in surf))
+                rad = render.render(part, points[sl], setup, disp, photos, quad, weights, progress=tick)
+                shots[sl.start - lo : sl.stop - lo] = camera.expose(rad + ambient[sl, None, :], rng)
+                del rad
+            z = shots[:, : 4 * F].reshape(-1, F, 4, 3)
+            Z = np.concatenate([patterns.combine_dc(shots[:, 4 * F], shots[:, 4 * F + 1])[:, None],
+                                patterns.combine_phases(z[:, :, 0], z[:, :, 1], z[:, :, 2], z[:, :, 3])], axis=1)  # (B, F+1, 3)
+            band = lambda a: a.reshape((y1 - y0, size) + a.shape[1:])
+            put(slice(y0, y1), band(shots).transpose(2, 0, 1, 3), band(np.stack([Z.real, Z.imag], -1).astype(np.float32)).transpose(2, 0, 1, 3, 4))
+
+    if out is None:
+        arrays = {k: np.empty(v, np.float32) for k, v in shape.items()}
+
+        def put(ys, shots, spec):
+            arrays["photos"][:, ys], arrays["spectrum"][:, ys] = shots, spec
+
+        bands(put)
+        bar.close()
+        return ds.assign({k: (ds[k].dims, v) for k, v in arrays.items()})
+    import zarr
+
+    with store.atomic(out, overwrite) as tmp:
+        ds.to_zarr(tmp, mode="w-", zarr_format=3, encoding=store.encoding(ds), consolidated=False, compute=False)
+        group = zarr.open_group(tmp, mode="r+", zarr_format=3)
+
+        def put(ys, shots, spec):
+            group["photos"][:, ys], group["spectrum"][:, ys] = shots, spec
+
+        bands(put)
+    bar.close()
+    return store.open_capture(out)
+
+
+def _dataset(name, sample, size, seed, setup, disp, camera, quad, photos, views, grid, normal, relight, calibration, freqs, shape):
+    """The capture Dataset with its photos and spectra still to be filled (lazy zeros)."""
+    import dask.array as da
+
+    F = len(photos.frequencies)
+    n_capture = len(patterns.capture_frequencies())
     img = lambda a: a.reshape((size, size) + a.shape[1:])
     xs, ys = grid.coordinates()
     kinds = ["phase"] * (4 * F) + ["window", "black"]
-    ds = xr.Dataset(
+    chunks = lambda shp: tuple(min(store.CHUNK, n) if i in (1, 2) else n for i, n in enumerate(shp))
+    lazy = {k: da.zeros(v, dtype=np.float32, chunks=chunks(v)) for k, v in shape.items()}
+    return xr.Dataset(
         {
-            "photos": (("photo", "y", "x", "channel"), shots.reshape(-1, size, size, 3)),
-            "spectrum": (("frequency", "y", "x", "channel", "part"), spectrum.reshape(len(freqs), size, size, 3, 2)),
+            "photos": (("photo", "y", "x", "channel"), lazy["photos"]),
+            "spectrum": (("frequency", "y", "x", "channel", "part"), lazy["spectrum"]),
             "a_d": (("y", "x", "channel"), sample.a_d.astype(np.float32)),
             "a_s": (("y", "x", "channel"), sample.a_s.astype(np.float32)),
             "sigma": (("y", "x"), sample.sigma.astype(np.float32)),
@@ -182,7 +228,6 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
         },
         attrs=capture_attrs(name, sample, size, seed, setup, disp, camera, quad, photos, views),
     )
-    return ds
 
 
 def _setup_attrs(s: Setup) -> dict:

@@ -71,17 +71,47 @@ class PhotoSet:
         return out + [e.name for e in self.extras]
 
 
-def _levels(x, photos: PhotoSet, aspect: float):
-    """Grey levels in [0, 1] of every photo at screen points ``x`` (..., 2): (..., n_photos)."""
+def _chebyshev(coef, x):
+    """Clenshaw's sum of sum_{n>=1} coef[n-1] T_n(x) (coef: list of arrays broadcastable to x)."""
+    b1, b2 = jnp.zeros_like(x), jnp.zeros_like(x)
+    for a in reversed(coef):
+        b1, b2 = a + 2 * x * b1 - b2, b1
+    return x * b1 - b2
+
+
+def _rectified(th, harmonics=None, n_max: int = 0):
+    r"""The four phases :math:`\max(0, \sin(\theta + k\pi/2))`, k = 0..3, of Sec. 4.3 at phases
+    ``th`` (..., F): (..., F, 4).
+
+    With ``harmonics`` (integers in [0, ``n_max``], broadcastable to th): where it is below
+    ``n_max``, the kinks are replaced by the Fourier series truncated after that many harmonics,
+    :math:`\max(0, \sin\phi) = \tfrac12\sin\phi + \tfrac1\pi - \tfrac2\pi\sum_{n\ge1}
+    \frac{\cos 2n\phi}{4n^2 - 1}` (:math:`\cos 2n(\theta + k\pi/2) = (-1)^{nk}\cos 2n\theta`);
+    where it equals ``n_max`` the exact phases are kept."""
+    s, c = jnp.sin(th), jnp.cos(th)
+    exact = jnp.maximum(jnp.stack([s, c, -s, -c], axis=-1), 0.0)
+    if harmonics is None or n_max < 1:
+        return exact
+    coef = [jnp.where(harmonics >= n, 1.0 / (4 * n * n - 1), 0.0) for n in range(1, n_max)]
+    c2 = 1.0 - 2.0 * s * s  # cos 2 theta
+    every = _chebyshev(coef, c2)  # sum over n of coef_n cos 2 n theta
+    even = _chebyshev(coef[1::2], 2 * c2 * c2 - 1)  # the even n only (cos 4 m theta)
+    a_even = 1 / np.pi - 2 / np.pi * every
+    a_odd = 1 / np.pi - 2 / np.pi * (2 * even - every)  # (-1)^n flips the odd n
+    series = jnp.stack([0.5 * s + a_even, 0.5 * c + a_odd, -0.5 * s + a_even, -0.5 * c + a_odd], axis=-1)
+    return jnp.where((harmonics < n_max)[..., None], series, exact)
+
+
+def _levels(x, photos: PhotoSet, aspect: float, harmonics=None, n_max: int = 0):
+    """Grey levels in [0, 1] of every photo at screen points ``x`` (..., 2): (..., n_photos);
+    ``harmonics`` (..., F) band-limits the phase patterns (:func:`_rectified`)."""
     w = jnp.exp(-0.5 * (x[..., 0] ** 2 + (aspect * x[..., 1]) ** 2))
     cols = []
     if photos.frequencies:
         om = jnp.asarray(np.array(photos.frequencies, dtype=np.float32))
         th = x @ om.T  # (..., F)
-        s, c = jnp.sin(th), jnp.cos(th)
-        # sin(th + k pi/2) = s, c, -s, -c
-        ph = jnp.stack([s, c, -s, -c], axis=-1).reshape(th.shape[:-1] + (4 * len(photos.frequencies),))
-        cols.append(w[..., None] * jnp.maximum(ph, 0.0))
+        ph = _rectified(th, harmonics, n_max).reshape(th.shape[:-1] + (4 * len(photos.frequencies),))
+        cols.append(w[..., None] * ph)
     for e in photos.extras:
         if e.kind == "window":
             v = w
@@ -107,9 +137,10 @@ def _shown(levels, display: Display):
     return display.shown(jnp.round(levels * 255.0))
 
 
-def screen_radiance(x, photos: PhotoSet, display: Display):
+def screen_radiance(x, photos: PhotoSet, display: Display, harmonics=None, n_max: int = 0):
     """Relative radiance (full white = 1, before the angular profile) of every photo at screen
-    points ``x`` (..., 2): the continuous pattern above the panel's black level, zero off the screen.
+    points ``x`` (..., 2): the continuous pattern above the panel's black level, zero off the screen
+    (``harmonics``, ``n_max``: see :func:`_rectified`).
 
     This is what the local grids integrate: their nodes cannot resolve LCD pixel edges or the
     level steps of 8-bit images shown through binary frames. Over a lobe a few pixels wide the
@@ -117,7 +148,7 @@ def screen_radiance(x, photos: PhotoSet, display: Display):
     (1/180 of white) average out; the global grid keeps both exactly (:func:`screen_weights`)."""
     hx, hy = np.pi, np.pi / display.aspect
     inside = (jnp.abs(x[..., 0]) <= hx) & (jnp.abs(x[..., 1]) <= hy)
-    lit = display.black_level + (1.0 - display.black_level) * _levels(x, photos, display.aspect)
+    lit = display.black_level + (1.0 - display.black_level) * _levels(x, photos, display.aspect, harmonics, n_max)
     return jnp.where(inside[..., None], lit, 0.0)
 
 
@@ -133,8 +164,9 @@ def _catmull_rom(s):
 class Quadrature:
     """Quadrature settings (screen units). Specular lobes with screen std below ``switch_std`` get
     their own grid (+-``local_radius`` stds, spacing <= ``local_step`` stds and fine enough for
-    ``omega_max``: above the highest captured frequency (40, 40), 57 rad per unit, towards the
-rectified patterns' second harmonic); wider lobes and
+    ``omega_max``, just above the highest captured frequency (40, 40), 57 rad per unit); on these
+    grids the rectified phase patterns keep the first ``harmonics`` harmonics that the grid
+    resolves (:func:`_resolved_harmonics`; the exact kinks where it resolves more). Wider lobes and
     Lambert use the global grid: spacing ``global_spacing`` / 2 for lobes narrower than
     ``coarse_std``, ``global_spacing`` otherwise (Catmull-Rom error below 1e-3 of the lobe's mass,
     measured in 1-D). Local grid sizes come from ``local_sizes`` (one compiled shape each)."""
@@ -144,8 +176,9 @@ rectified patterns' second harmonic); wider lobes and
     switch_std: float = 0.25
     local_radius: float = 4.5
     local_step: float = 0.5
-    omega_max: float = 80.0
+    omega_max: float = 60.0
     local_sizes: tuple = (19, 23, 27, 35, 43, 51)
+    harmonics: int = 12
 
     def local_size(self, s_max: float) -> int:
         """Nodes per axis for a lobe of screen std ``s_max``: spacing <= local_step stds and
@@ -157,7 +190,7 @@ rectified patterns' second harmonic); wider lobes and
     def refined(self) -> "Quadrature":
         """Twice as fine and a little wider (for convergence checks)."""
         return Quadrature(self.global_spacing / 2, self.coarse_std, self.switch_std, self.local_radius + 0.5,
-                          self.local_step / 2, self.omega_max, tuple(2 * n - 1 for n in self.local_sizes))
+                          self.local_step / 2, self.omega_max, tuple(2 * n - 1 for n in self.local_sizes), self.harmonics)
 
 
 @dataclass(frozen=True, eq=False)
@@ -273,7 +306,8 @@ def _half_vector_map(x, p, frame_n, wo, frame: Frame):
 
 def _local_grids(surf: Surface, p, frame: Frame, radius: float, n_nodes: int):
     """For each mixture lobe: grid nodes (B, 2, n^2, 2), node weight (B, 2), the lobe's largest
-    screen std (B, 2), and whether its mirror ray reaches the screen (B,)."""
+    screen std (B, 2), whether its mirror ray reaches the screen (B,), and the grid's axes A
+    (B, 2, 2, 2): nodes = mirror point + A u on the square grid u."""
     wo = frame.E - p
     wo = wo / jnp.linalg.norm(wo, axis=-1, keepdims=True)
     n = surf.normal
@@ -290,37 +324,53 @@ def _local_grids(surf: Surface, p, frame: Frame, radius: float, n_nodes: int):
     u = jnp.linspace(-radius, radius, n_nodes)
     U = jnp.stack(jnp.meshgrid(u, u), -1).reshape(-1, 2)  # (n^2, 2)
     hu = u[1] - u[0]
-    nodes, weights, widths = [], [], []
+    nodes, weights, widths, axes = [], [], [], []
     for s_l in brdf.kurtosis_sigmas(surf.sigma, surf.gamma):
         A = Jinv * jnp.stack([s_l * surf.aniso, s_l / surf.aniso], -1)[:, None, :]  # columns scaled (B, 2, 2)
         nodes.append(xs[:, None, :] + U @ jnp.swapaxes(A, -1, -2))
         detA = jnp.abs(A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0])
         weights.append(detA * hu**2)
         widths.append(jnp.sqrt(jnp.max(jnp.sum(A**2, axis=-2), axis=-1)))  # longest column ~ largest std
-    return jnp.stack(nodes, 1), jnp.stack(weights, 1), jnp.stack(widths, 1), hits
+        axes.append(A)
+    return jnp.stack(nodes, 1), jnp.stack(weights, 1), jnp.stack(widths, 1), hits, jnp.stack(axes, 1)
+
+
+def _resolved_harmonics(A, photos: PhotoSet, radius: float, n_nodes: int, n_max: int):
+    """How many harmonics 2n omega of the rectified patterns a local grid with axes ``A`` (B, 2, 2)
+    integrates without aliasing, per pixel and frequency (B, F), at most ``n_max``.
+
+    On the grid u (spacing h, lobe std ~ 1) the frequency omega becomes nu = A^T omega; a term
+    exp(i m nu . u) is integrated to within e^-18 while |m nu_j| <= 2 pi / h - 6 on both axes
+    (the lobe's spectrum has decayed by then), so the harmonics above are left out: the lobe does
+    not see them, and their aliases would be the trapezoid rule's error at the kinks."""
+    h = 2 * radius / (n_nodes - 1)
+    nu = jnp.einsum("bij,fi->bfj", A, jnp.asarray(np.array(photos.frequencies, np.float32)))
+    m = (2 * np.pi / h - 6.0) / (2 * jnp.max(jnp.abs(nu), -1) + 1e-12)
+    return jnp.clip(jnp.floor(m), 0, n_max).astype(jnp.int32)
 
 
 def _render_chunk(surf: Surface, p, frame: Frame, use, gnodes, W, display: Display, photos: PhotoSet,
-                  radius: float, n_nodes: int, spec_global: bool, local: tuple, shadows: bool):
+                  radius: float, n_nodes: int, spec_global: bool, local: tuple, shadows: bool, n_max: int):
     """Photos (B, n_photos, 3) of a chunk; ``use`` (B, 2): lobes integrated on their own grids."""
     dif, spec = _integrand(jnp.broadcast_to(gnodes, p.shape[:1] + gnodes.shape), surf, p, frame, display,
                            (~use).astype(p.dtype), True, spec_global, shadows)
     out = (dif @ W)[..., None] * surf.a_d[:, None, :]
     spec_sum = spec @ W if spec_global else 0.0
     if any(local):
-        nodes, weights, _, _ = _local_grids(surf, p, frame, radius, n_nodes)
+        nodes, weights, _, _, axes = _local_grids(surf, p, frame, radius, n_nodes)
         for l in range(2):
             if not local[l]:
                 continue
             onehot = jnp.zeros((p.shape[0], 2), p.dtype).at[:, l].set(use[:, l].astype(p.dtype))
             _, sl = _integrand(nodes[:, l], surf, p, frame, display, onehot, False, True, shadows, lobe=l)
-            lit = screen_radiance(nodes[:, l], photos, display)
+            harm = _resolved_harmonics(axes[:, l], photos, radius, n_nodes, n_max)[:, None, :] if photos.frequencies else None
+            lit = screen_radiance(nodes[:, l], photos, display, harm, n_max)
             spec_sum = spec_sum + jnp.einsum("bn,bnj->bj", sl * weights[:, l, None], lit)
     return out + jnp.asarray(spec_sum)[..., None] * surf.a_s[:, None, :]
 
 
 _render_chunk_jit = jax.jit(
-    _render_chunk, static_argnames=("display", "photos", "radius", "n_nodes", "spec_global", "local", "shadows")
+    _render_chunk, static_argnames=("display", "photos", "radius", "n_nodes", "spec_global", "local", "shadows", "n_max")
 )
 _local_grids_jit = jax.jit(_local_grids, static_argnames=("radius", "n_nodes"))
 
@@ -353,7 +403,7 @@ def render(surf: Surface, points, setup, display: Display, photos: PhotoSet, qua
     for i in range(0, P, chunk):
         sl = slice(i, min(i + chunk, P))
         pad = chunk - (sl.stop - sl.start)
-        _, _, w_, h_ = _local_grids_jit(_as_surface(surf, sl, pad), jnp.asarray(np.pad(points[sl], [(0, pad), (0, 0)], mode="edge")), frame, quad.local_radius, 3)
+        _, _, w_, h_, _ = _local_grids_jit(_as_surface(surf, sl, pad), jnp.asarray(np.pad(points[sl], [(0, pad), (0, 0)], mode="edge")), frame, quad.local_radius, 3)
         widths.append(np.asarray(w_)[: sl.stop - sl.start])
         hits.append(np.asarray(h_)[: sl.stop - sl.start])
     widths, hits = np.concatenate(widths), np.concatenate(hits)
@@ -375,7 +425,7 @@ def render(surf: Surface, points, setup, display: Display, photos: PhotoSet, qua
         shadows = bool(np.any(np.asarray(part.horizon) > -np.pi / 2 + 1e-6))
         gnodes, W = grids[int(fine_needed[idx_p].any())]
         res = _render_chunk_jit(part, pts, frame, jnp.asarray(use), gnodes, W, display, photos,
-                                quad.local_radius, n_nodes, spec_global, local, shadows)
+                                quad.local_radius, n_nodes, spec_global, local, shadows, quad.harmonics)
         out[idx] = np.asarray(res)[: len(idx)]
         if progress is not None:
             progress(len(idx))
