@@ -9,6 +9,10 @@ Subcommands:
 * ``paper-repro simulate NAME --size N --out STORE``: a simulated capture (:mod:`paper_repro.simulate`).
 * ``paper-repro import PHOTO_DIR --geometry FILE.yaml --out STORE``: a real capture
   (:mod:`paper_repro.capture_io`); ``paper-repro export-photos STORE --out DIR`` the reverse.
+* ``paper-repro calibrate PAPER_STORE --out monitor.json``: the monitor calibration (App. A);
+  ``paper-repro fit STORE --monitor monitor.json --out RESULT`` the reconstruction (Sec. 7);
+  ``paper-repro evaluate RESULT --truth STORE`` its accuracy (JSON); ``paper-repro export RESULT
+  --out DIR`` its EXR textures.
 * ``paper-repro data verify``: the stores listed in ``data_manifest.yaml`` against its statistics.
 * ``paper-repro bench``: the benchmarks of :mod:`paper_repro.bench`.
 """
@@ -128,6 +132,68 @@ def _data_summarize(args) -> int:
     return 0
 
 
+def _calibrate(args) -> int:
+    from .calibration import calibrate_monitor, save_emission
+    from .store import StoreError, open_capture
+
+    out = Path(args.out)
+    if out.exists() and not args.overwrite:
+        print(f"error: {out} exists; pass --overwrite to replace it", file=sys.stderr)
+        return 2
+    try:
+        emission, report = calibrate_monitor(open_capture(args.store), reference_albedo=args.reference_albedo, n_pixels=args.pixels)
+    except (StoreError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    save_emission(emission, out, report)
+    print(json.dumps(report, indent=1))
+    return 0
+
+
+def _fit(args) -> int:
+    from .calibration import load_emission
+    from .fit import FitConfig, reconstruct
+    from .store import StoreError, open_capture
+
+    try:
+        ds = open_capture(args.store)
+        emission = load_emission(args.monitor)
+        cfg = FitConfig() if args.per_pixel_size is None else FitConfig(high_res=(args.per_pixel_size, FitConfig().high_res[1]))
+        res = reconstruct(ds, emission, cfg, out=args.out, overwrite=args.overwrite, progress=not args.quiet)
+    except (StoreError, ValueError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"wrote {args.out} ({res.attrs['timings_s']['total']:.1f} s)")
+    return 0
+
+
+def _evaluate(args) -> int:
+    from . import evaluate
+    from .results import open_result
+    from .store import StoreError, open_capture
+
+    try:
+        metrics = evaluate.evaluate(open_result(args.result), open_capture(args.truth), relight=not args.no_relight)
+    except (StoreError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(json.dumps(metrics, indent=1))
+    return 0
+
+
+def _export(args) -> int:
+    from .results import export_textures, open_result
+    from .store import StoreError
+
+    try:
+        paths = export_textures(open_result(args.result), args.out, overwrite=args.overwrite)
+    except StoreError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print("wrote " + ", ".join(p.name for p in paths) + f" to {args.out}")
+    return 0
+
+
 def _bench(args) -> int:
     from . import bench
 
@@ -178,6 +244,31 @@ def main(argv=None) -> int:
     u.add_argument("--data", default="data")
     u.add_argument("--size", type=int, default=128)
     u.set_defaults(func=_data_summarize)
+    c = sub.add_parser("calibrate", help="monitor calibration from a white-paper capture (App. A)")
+    c.add_argument("store", help="capture store of a sheet of white paper")
+    c.add_argument("--out", required=True, help="output JSON (monitor emission parameters)")
+    c.add_argument("--reference-albedo", type=float, default=1.0, help="the sheet's albedo if known (default 1, as the paper)")
+    c.add_argument("--pixels", type=int, default=400, help="evenly spaced pixels to fit (default 400)")
+    c.add_argument("--overwrite", action="store_true")
+    c.set_defaults(func=_calibrate)
+    f = sub.add_parser("fit", help="reconstruct SVBRDF maps from a capture store (Sec. 7)")
+    f.add_argument("store", help="capture store")
+    f.add_argument("--monitor", required=True, help="monitor calibration JSON (paper-repro calibrate)")
+    f.add_argument("--out", required=True, help="output result store")
+    f.add_argument("--per-pixel-size", type=int, default=None, help="resolution of the per-pixel stage (default 512)")
+    f.add_argument("--overwrite", action="store_true")
+    f.add_argument("--quiet", action="store_true", help="no progress bars")
+    f.set_defaults(func=_fit)
+    ev = sub.add_parser("evaluate", help="JSON accuracy metrics of a result against a simulated capture's ground truth")
+    ev.add_argument("result")
+    ev.add_argument("--truth", required=True, help="the simulated capture store")
+    ev.add_argument("--no-relight", action="store_true", help="skip the relit-image PSNR")
+    ev.set_defaults(func=_evaluate)
+    x = sub.add_parser("export", help="write a result's maps as EXR textures")
+    x.add_argument("result")
+    x.add_argument("--out", required=True)
+    x.add_argument("--overwrite", action="store_true")
+    x.set_defaults(func=_export)
     b = sub.add_parser("bench", help="run the benchmarks (see python -m paper_repro.bench --help)")
     b.add_argument("rest", nargs=argparse.REMAINDER)
     b.set_defaults(func=_bench)

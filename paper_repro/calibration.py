@@ -1,0 +1,94 @@
+r"""Monitor calibration (paper App. A).
+
+"We capture a dataset from a sheet of plain white paper, which we assume to be roughly
+Lambertian. We then run a version of the optimization problem with the diffuse albedo fixed to
+constant one, specular albedo to zero, and the normals to [0 0 1], and the glossiness and kurtosis
+ignored. We choose an evenly spaced subset of a few hundred pixels and optimize to find the four
+monitor Gaussian parameters that give the best fit to the data there. This procedure also fixes
+the radiometric scale so that the albedo variables will be in proportion to the calibration paper
+albedo."
+
+The four unknowns are :class:`~paper_repro.emission.MonitorEmission`'s ``c_E``, ``s_x``, ``s_y``,
+``m_y``; they enter the model through :math:`N_E` only, so the residual is re-evaluated by
+:func:`paper_repro.model.precompute` for each trial (a few hundred pixels: cheap), and fitted by
+a trust-region least-squares solver (``scipy.optimize.least_squares``, finite differences, the
+spreads and peak kept positive).
+``reference_albedo`` is the calibration sheet's albedo when it is known (1 in the paper).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import jax.numpy as jnp
+import numpy as np
+import xarray as xr
+
+from . import model
+from .emission import MonitorEmission
+
+
+def _subset(n: int, count: int) -> np.ndarray:
+    k = max(2, int(round(np.sqrt(count))))
+    idx = np.unique(np.round(np.linspace(0, n - 1, k + 2)[1:-1]).astype(int))
+    return idx
+
+
+def calibrate_monitor(ds: xr.Dataset, reference_albedo: float = 1.0, n_pixels: int = 400,
+                      initial: MonitorEmission = MonitorEmission()) -> tuple[MonitorEmission, dict]:
+    """Fit the monitor emission Gaussian to a white-paper capture store ``ds`` (App. A).
+
+    Returns the emission and a report (relative RMS residual before and after, the pixels used)."""
+    from scipy.optimize import least_squares
+
+    from .fit import measurements
+
+    if not reference_albedo > 0:
+        raise ValueError(f"reference_albedo must be > 0, got {reference_albedo}")
+    m = measurements(ds)
+    N = m.Z.shape[0]
+    idx = _subset(N, n_pixels)
+    Z = m.Z[np.ix_(idx, idx)].reshape(-1, *m.Z.shape[2:])
+    mask = m.mask[np.ix_(idx, idx)].reshape(Z.shape)
+    pts = m.points[np.ix_(idx, idx)].reshape(-1, 3)
+    theta = jnp.asarray(np.tile(model.pack(np.full(3, reference_albedo), np.zeros(3), 0.1, 1.5, np.zeros(2)), (len(pts), 1)), jnp.float32)
+    scale = float(np.abs(Z[:, 0]).mean())
+
+    def emission(q):
+        return MonitorEmission(*(float(v) for v in q))
+
+    def residual(q):
+        pre = model.precompute(m.setup, pts, emission(q), m.frequencies, dtype=jnp.float32)
+        r = (np.asarray(model.spectrum(theta, pre)) - Z) * mask / scale
+        return np.concatenate([r.real.ravel(), r.imag.ravel()]).astype(np.float64)
+
+    q0 = initial.as_array()
+    r0 = residual(q0)
+    # finite differences of 1e-3 (the model is float32); spreads and peak kept positive
+    sol = least_squares(residual, q0, method="trf", diff_step=1e-3, x_scale="jac", bounds=([1e-3, 0.05, 0.05, -2.0], [1e3, 10.0, 10.0, 2.0]))
+    fitted = emission(sol.x)
+    report = {"reference_albedo": reference_albedo, "pixels": int(len(pts)), "evaluations": int(sol.nfev),
+              "relative_rms_before": float(np.sqrt(np.mean(r0**2))), "relative_rms_after": float(np.sqrt(np.mean(sol.fun**2))),
+              "emission": {"c_E": fitted.c_E, "s_x": fitted.s_x, "s_y": fitted.s_y, "m_y": fitted.m_y}}
+    return fitted, report
+
+
+def save_emission(emission: MonitorEmission, path, report: dict | None = None) -> Path:
+    """Write the calibrated emission (and the calibration report) as JSON."""
+    path = Path(path)
+    path.write_text(json.dumps({"kind": "monitor_calibration", "emission": {"c_E": emission.c_E, "s_x": emission.s_x,
+                                "s_y": emission.s_y, "m_y": emission.m_y}, "report": report or {}}, indent=1))
+    return path
+
+
+def load_emission(path) -> MonitorEmission:
+    """Read a monitor calibration written by :func:`save_emission`; clear errors for bad files."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"no monitor calibration at {path} (run `paper-repro calibrate`)")
+    try:
+        e = json.loads(path.read_text())["emission"]
+        return MonitorEmission(float(e["c_E"]), float(e["s_x"]), float(e["s_y"]), float(e["m_y"]))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ValueError(f"{path} is not a monitor calibration: {exc}") from exc

@@ -1,0 +1,95 @@
+r"""Accuracy of a reconstruction against the simulator's ground truth (issue 4's metrics).
+
+* normal angular error (degrees): median and 95th percentile;
+* diffuse and specular albedo relative error :math:`\|a - a^*\| / \|a^*\|` (RGB norms), median;
+  the specular one over pixels with a visible specular lobe (:math:`\bar a_s^* \ge 0.05`);
+* :math:`|\log\sigma - \log\sigma^*|` median over the same pixels;
+* held-out frequency prediction error: the RMS of :math:`|\hat Z - Z|` over the held-out
+  frequencies (never fitted) and channels, relative to the pixel's DC measurement (the
+  held-out spectra of diffuse pixels are noise, so they are not a scale of their own); median
+  over pixels;
+* PSNR of renderings of the maps under the held-out disk lights against the simulated
+  photographs, per view (:mod:`paper_repro.render`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+SPECULAR_VISIBLE = 0.05
+"""Mean specular albedo above which a pixel's lobe is scored (a_s and log sigma errors)."""
+
+
+def normal_errors(n, n_true) -> np.ndarray:
+    """Angles (degrees) between unit normals (..., 3)."""
+    c = np.clip(np.sum(np.asarray(n) * np.asarray(n_true), -1), -1.0, 1.0)
+    return np.degrees(np.arccos(c))
+
+
+def relative_errors(a, a_true) -> np.ndarray:
+    """:math:`\\|a - a^*\\| / \\|a^*\\|` over the last axis."""
+    a, a_true = np.asarray(a, np.float64), np.asarray(a_true, np.float64)
+    return np.linalg.norm(a - a_true, axis=-1) / np.maximum(np.linalg.norm(a_true, axis=-1), 1e-6)
+
+
+def map_metrics(result: xr.Dataset | dict, truth: xr.Dataset) -> dict:
+    """Map errors of a result (maps a_d, a_s, sigma, normal at the truth's resolution)."""
+    get = lambda k: np.asarray(result[k])
+    ang = normal_errors(get("normal"), truth.normal.values)
+    e_d = relative_errors(get("a_d"), truth.a_d.values)
+    visible = truth.a_s.values.mean(-1) >= SPECULAR_VISIBLE
+    out = {
+        "normal_median_deg": float(np.median(ang)),
+        "normal_p95_deg": float(np.percentile(ang, 95)),
+        "a_d_median_rel": float(np.median(e_d)),
+        "specular_pixels": float(visible.mean()),
+    }
+    if visible.any():
+        e_s = relative_errors(get("a_s"), truth.a_s.values)[visible]
+        e_l = np.abs(np.log(get("sigma")) - np.log(truth.sigma.values))[visible]
+        out.update({"a_s_median_rel": float(np.median(e_s)), "log_sigma_median_abs": float(np.median(e_l))})
+    return out
+
+
+def held_out_error(theta, ds: xr.Dataset, emission) -> float:
+    """Median over pixels of the held-out frequencies' prediction error relative to the DC (see module doc)."""
+    import jax.numpy as jnp
+
+    from . import model
+    from .fit import setup_of
+    from .setup import SampleGrid
+
+    held = np.flatnonzero(ds.held_out.values == 1)
+    if len(held) == 0:
+        raise ValueError("the capture has no held-out frequencies")
+    freqs = np.stack([ds.freq_x.values[held], ds.freq_y.values[held]], -1)
+    N = ds.sizes["y"]
+    points = SampleGrid(float(ds.attrs["sample_size_units"]), N).points().reshape(-1, 3)
+    errs = []
+    theta = np.asarray(theta).reshape(N * N, -1)
+    sp = ds.spectrum.isel(frequency=held).values  # (F, N, N, 3, 2)
+    Z = (sp[..., 0] + 1j * sp[..., 1]).reshape(len(held), N * N, 3).transpose(1, 0, 2)
+    dc = np.linalg.norm(ds.spectrum.isel(frequency=0, part=0).values.reshape(N * N, 3), axis=-1)
+    for i in range(0, N * N, 16384):
+        sl = slice(i, min(i + 16384, N * N))
+        pre = model.precompute(setup_of(ds), points[sl], emission, freqs, dtype=jnp.float32)
+        pred = np.asarray(model.spectrum(jnp.asarray(theta[sl], jnp.float32), pre))
+        errs.append(np.linalg.norm(pred - Z[sl], axis=(1, 2)) / np.sqrt(len(held)) / np.maximum(dc[sl], 1e-12))
+    return float(np.median(np.concatenate(errs)))
+
+
+def evaluate(result: xr.Dataset, truth: xr.Dataset, relight: bool = True) -> dict:
+    """All metrics of a result against a simulated capture (see module doc)."""
+    from .emission import MonitorEmission
+
+    if "normal" not in truth or "a_d" not in truth:
+        raise ValueError("the truth store has no ground truth (not a simulated capture)")
+    if result.sizes["y"] != truth.sizes["y"]:
+        raise ValueError(f"result ({result.sizes['y']} px) and truth ({truth.sizes['y']} px) differ in resolution")
+    emission = MonitorEmission(**result.attrs["emission"])
+    out = map_metrics({k: result[k].values for k in ("a_d", "a_s", "sigma", "normal")}, truth)
+    out["held_out_median_rel"] = held_out_error(result.theta.values, truth, emission)
+    if relight:
+        out["relight_psnr_db"] = relight_psnr(result, truth, emission)
+    return out

@@ -1,0 +1,333 @@
+r"""The reconstruction: capture store -> SVBRDF maps (paper Sec. 7, 7.1, 7.2, App. D, E).
+
+Multi-resolution scheme (Sec. 7.1, footnote 1): the measurements are box-averaged to 32 x 32,
+64 x 64 and 128 x 128 (the spectra are linear in the photos, so a block mean is what a
+lower-resolution camera would measure) and fitted there with the coupled priors (12, 3 and 3
+Levenberg-Marquardt iterations, relaxed by 32/w), each stage started from the previous one
+upsampled by Sec. 7.2's scheme; then 512 x 512 (4 iterations) independently per pixel, and the
+upsampling to the full data resolution. Saturated measurements (any of the photos that make a
+frequency's measurement at its clipping level) are masked, not fitted.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import NamedTuple
+
+import jax.numpy as jnp
+import numpy as np
+import xarray as xr
+
+from . import fresnel, lm, model, priors
+from .emission import MonitorEmission
+from .initial import InitialGuess, initial_theta
+from .setup import Setup
+from .store import PHOTO_KINDS, SCHEMA_VERSION
+
+
+@dataclass(frozen=True)
+class FitConfig:
+    """Settings of the reconstruction; defaults are the paper's (Sec. 7.1 footnote 1, App. D, E)."""
+
+    stages: tuple = ((32, 12), (64, 3), (128, 3))  # (width, LM iterations), coupled priors
+    high_res: tuple = (512, 4)  # independent per pixel
+    data_weight: float = lm.DATA_WEIGHT
+    point_priors: priors.PointPriors = field(default_factory=priors.PointPriors)
+    smoothness: priors.SmoothnessPriors = field(default_factory=priors.SmoothnessPriors)
+    initial: InitialGuess = field(default_factory=InitialGuess)
+    upsample_window: int = 5  # Sec. 7.2
+    cg_iterations: int = 60
+    chunk: int = 16384  # pixels per jitted call in the per-pixel stage
+    saturation: float = 0.999  # photo values at or above this count as clipped
+    refit_fraction: float | None = 0.02  # per-pixel stage: search normals where more data is unexplained
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+class Measurements(NamedTuple):
+    """A capture prepared for fitting: spectra ``Z`` (N, N, F, 3) complex at ``frequencies``
+    (F, 2, the capture set without the held-out ones), validity ``mask`` (N, N, F, 3),
+    sample points (N, N, 3) and the geometry."""
+
+    Z: np.ndarray
+    mask: np.ndarray
+    points: np.ndarray
+    frequencies: np.ndarray
+    setup: Setup
+
+
+def setup_of(ds: xr.Dataset) -> Setup:
+    s = ds.attrs["setup"]
+    return Setup(np.array(s["T"]), np.array(s["t"]), np.array(s["E"]), s["aspect"], s["meters_per_unit"], s.get("name", "capture"))
+
+
+def saturation_mask(ds: xr.Dataset, freq_index, threshold: float, band: int = 64) -> np.ndarray:
+    """Validity (N, N, F, 3) of the measurements at the frequencies ``freq_index``: False where
+    any photo combined into it (four phases; window and black for the DC) is clipped."""
+    kind = ds.photo_kind.values
+    ox, oy = ds.omega_x.values, ds.omega_y.values
+    groups = []
+    for j in freq_index:
+        wx, wy = int(ds.freq_x[j]), int(ds.freq_y[j])
+        if wx == 0 and wy == 0:
+            groups.append(np.flatnonzero((kind == PHOTO_KINDS["window"]) | (kind == PHOTO_KINDS["black"])))
+        else:
+            groups.append(np.flatnonzero((kind == PHOTO_KINDS["phase"]) & (ox == wx) & (oy == wy)))
+    N = ds.sizes["y"]
+    mask = np.empty((N, N, len(freq_index), 3), bool)
+    for y0 in range(0, N, band):
+        clipped = ds.photos[:, y0 : y0 + band].values >= threshold  # (photos, rows, N, 3)
+        mask[y0 : y0 + band] = np.stack([~clipped[g].any(0) for g in groups], axis=2)
+    return mask
+
+
+def measurements(ds: xr.Dataset, cfg: FitConfig = FitConfig()) -> Measurements:
+    """Spectra, saturation mask and geometry of a capture store (held-out frequencies left out)."""
+    from .setup import SampleGrid
+
+    use = np.flatnonzero(ds.held_out.values == 0)
+    freqs = np.stack([ds.freq_x.values[use], ds.freq_y.values[use]], -1)
+    sp = ds.spectrum.isel(frequency=use).values  # (F, N, N, 3, 2)
+    Z = (sp[..., 0] + 1j * sp[..., 1]).transpose(1, 2, 0, 3).astype(np.complex64)
+    N = ds.sizes["y"]
+    size = float(ds.attrs.get("sample_size_units", abs(float(ds.x[-1] - ds.x[0])) * N / max(N - 1, 1)))
+    points = SampleGrid(size, N).points()
+    return Measurements(Z, saturation_mask(ds, use, cfg.saturation), points, freqs, setup_of(ds))
+
+
+def downsample(m: Measurements, width: int) -> Measurements:
+    """Block means over valid measurements (a block's value is invalid if under half of it is valid)."""
+    N = m.Z.shape[0]
+    if width == N:
+        return m
+    if N % width:
+        raise ValueError(f"the data resolution {N} is not a multiple of the stage width {width}")
+    f = N // width
+    blocks = lambda a: a.reshape(width, f, width, f, *a.shape[2:])
+    w = blocks(m.mask.astype(np.float32))
+    n = w.sum((1, 3))
+    Z = (blocks(m.Z) * w).sum((1, 3)) / np.maximum(n, 1)
+    return Measurements(Z.astype(np.complex64), n >= 0.5 * f * f, blocks(m.points).mean((1, 3)), m.frequencies, m.setup)
+
+
+def data_vectors(Z, mask) -> np.ndarray:
+    """Real data vectors (..., 2 F 3) for the upsampling (masked entries set to zero)."""
+    Z = np.where(mask, Z, 0)
+    return np.concatenate([Z.real, Z.imag], axis=-1).reshape(Z.shape[:-2] + (-1,)).astype(np.float32)
+
+
+def _pre(m: Measurements, emission: MonitorEmission) -> model.Precomputed:
+    return model.precompute(m.setup, m.points.reshape(-1, 3), emission, m.frequencies, dtype=jnp.float32)
+
+
+def _data(m: Measurements, pre: model.Precomputed, cfg: FitConfig) -> lm.Data:
+    return lm.make_data(m.Z.reshape(-1, *m.Z.shape[2:]), m.mask.reshape(-1, *m.mask.shape[2:]), cfg.data_weight, lm.white_dc(pre))
+
+
+def smoothness(m: Measurements, pre: model.Precomputed, cfg: FitConfig) -> priors.Smoothness:
+    """App. E's weights at one stage: the measured DC divided by a perfectly diffuse and a
+    perfectly specular material's predicted DC."""
+    w = m.Z.shape[0]
+    j0 = int(np.flatnonzero((m.frequencies == 0).all(-1))[0])
+    base = model.pack(np.zeros(3), np.zeros(3), cfg.initial.sigma0, cfg.initial.gamma0, np.zeros(2)).astype(np.float32)
+    dif, spec = base.copy(), base.copy()
+    dif[model.A_D], spec[model.A_S] = 1.0, 1.0
+    P = pre.n_pixels
+    pred = lambda th: np.asarray(model.spectrum(jnp.tile(th, (P, 1)), pre))[:, j0, 0].real.reshape(w, w)
+    dc = m.Z[:, :, j0].real
+    wx, wy = priors.albedo_weights(dc, np.maximum(pred(dif), 1e-12), np.maximum(pred(spec), 1e-12), cfg.smoothness)
+    return priors.stage_smoothness(wx, wy, w, cfg.smoothness)
+
+
+def fit_coupled(m: Measurements, theta, iterations: int, emission: MonitorEmission, cfg: FitConfig):
+    """One coupled stage (Sec. 7.1): theta (w*w, 10) -> (theta, cost)."""
+    w = m.Z.shape[0]
+    pre = _pre(m, emission)
+    th, cost = lm.lm_coupled(jnp.asarray(theta, jnp.float32), _data(m, pre, cfg), pre, lm.Priors.of(cfg.point_priors),
+                             smoothness(m, pre, cfg), (w, w), iterations, cfg.cg_iterations)
+    return np.asarray(th), float(cost)
+
+
+def _take(tree, idx):
+    import jax
+
+    return jax.tree.map(lambda v: v[idx], tree)
+
+
+def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmission, cfg: FitConfig, rows=None):
+    """The independent per-pixel stage on the rows ``rows`` (a slice; all by default):
+    theta (rows*w, 10) -> theta. Pixels that the LM leaves with more than
+    ``cfg.refit_fraction`` of their data unexplained get a normal search
+    (:func:`paper_repro.lm.search_normals`) and the LM iterations again, and keep whichever is better."""
+    rows = slice(0, m.Z.shape[0]) if rows is None else rows
+    part = Measurements(m.Z[rows], m.mask[rows], m.points[rows], m.frequencies, m.setup)
+    pre = _pre(part, emission)
+    data, pri = _data(part, pre, cfg), lm.Priors.of(cfg.point_priors)
+    start = jnp.asarray(theta, jnp.float32)
+    th, cost = lm.lm_pixels(start, data, pre, pri, iterations)
+    if cfg.refit_fraction is None:
+        return np.asarray(th)
+    bad = np.flatnonzero(np.asarray(lm.data_fraction(th, data, pre)) > cfg.refit_fraction)
+    if len(bad) == 0:
+        return np.asarray(th)
+    n = 1 << int(np.ceil(np.log2(max(len(bad), 256))))  # padded: few compiled sizes
+    idx = np.pad(bad, (0, n - len(bad)), mode="edge")
+    sub_pre, sub_data = pre._replace(pixels=_take(pre.pixels, idx)), _take(data, idx)
+    cand = lm.search_normals(th[idx], sub_data, sub_pre, pri, centre=start[idx, 8:10])
+    cand, c_new = lm.lm_pixels(cand, sub_data, sub_pre, pri, 2 * iterations)
+    keep = np.asarray(c_new < cost[idx])[: len(bad)]
+    th = np.array(th)
+    th[bad[keep]] = np.asarray(cand)[: len(bad)][keep]
+    return th
+
+
+def upsample_theta(lo: Measurements, theta_lo, hi: Measurements, cfg: FitConfig) -> np.ndarray:
+    """Sec. 7.2: theta at ``hi``'s resolution from the solution at ``lo``'s, (W*W, 10)."""
+    from . import upsample
+
+    w, W = lo.Z.shape[0], hi.Z.shape[0]
+    out = upsample.upsample(data_vectors(lo.Z, lo.mask), np.asarray(theta_lo).reshape(w, w, -1),
+                            data_vectors(hi.Z, hi.mask), window=cfg.upsample_window)
+    return lm.project(jnp.asarray(out).reshape(W * W, -1))
+
+
+def maps(theta, m: Measurements) -> dict:
+    """Per-pixel maps from theta (N*N, 10): albedos, specular albedo with the capture's Fresnel
+    factor cancelled (Sec. 5.2; cos = n . omega_o), glossiness, kurtosis, unit normal."""
+    N = m.Z.shape[0]
+    a_d, a_obs, sigma, gamma, n = (np.asarray(v) for v in model.unpack(jnp.asarray(theta)))
+    wo = m.setup.view_direction(m.points.reshape(-1, 3))
+    a_s = np.asarray(fresnel.cancel(a_obs, np.sum(n * wo, -1)[:, None]))
+    img = lambda a: a.reshape((N, N) + a.shape[1:]).astype(np.float32)
+    return {"a_d": img(a_d), "a_s": img(a_s), "a_s_observed": img(a_obs), "sigma": img(sigma), "gamma": img(gamma), "normal": img(n),
+            "theta": img(np.asarray(theta))}
+
+
+def stage_plan(N: int, cfg: FitConfig) -> tuple[list, tuple]:
+    """The coupled stages (width, iterations) that fit a capture of N x N pixels, and the
+    per-pixel stage's (width, iterations): widths must divide N; the per-pixel stage runs at
+    min(512, N) (Sec. 7.1)."""
+    hi = min(cfg.high_res[0], N)
+    if N % hi:
+        raise ValueError(f"the data resolution {N} is not a multiple of the per-pixel stage's {hi}")
+    coupled = [(w, it) for w, it in cfg.stages if w < hi and hi % w == 0]
+    return coupled, (hi, cfg.high_res[1])
+
+
+def _config_key(cfg: FitConfig, emission: MonitorEmission, ds: xr.Dataset) -> str:
+    import hashlib
+
+    text = json.dumps({"cfg": cfg.as_dict(), "emission": dataclasses.asdict(emission), "sample": ds.attrs.get("sample"),
+                       "size": int(ds.sizes["y"]), "seed": ds.attrs.get("seed")}, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def reconstruct(ds: xr.Dataset, emission: MonitorEmission, cfg: FitConfig = FitConfig(), out=None, overwrite: bool = False,
+                progress: bool = True, client=None, work_dir=None) -> xr.Dataset:
+    """Fit a capture store ``ds`` (Sec. 7): the coupled multi-resolution stages, the per-pixel
+    stage and the upsampling to the data resolution. Returns the result Dataset (and writes it
+    atomically to ``out`` if given).
+
+    The per-pixel stage maps over bands of rows with dask (threads, or the dask.distributed
+    ``client`` if given). Each finished band is saved in ``work_dir`` (default: ``out`` + ``.partial``),
+    with the coupled stages' solution: an interrupted fit resumes from there with the same
+    settings, and the directory is removed once the result is written."""
+    import shutil
+
+    import dask
+    from tqdm.auto import tqdm
+
+    from . import results, store
+
+    out = None if out is None else Path(out)
+    if out is not None and out.exists() and not overwrite:
+        raise store.StoreError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
+    work = Path(work_dir) if work_dir is not None else (None if out is None else out.with_name(out.name + ".partial"))
+    key = _config_key(cfg, emission, ds)
+    if work is not None:
+        if work.exists() and (work / "key").exists() and (work / "key").read_text() != key:
+            shutil.rmtree(work)  # left by a fit with other settings: start again
+        work.mkdir(parents=True, exist_ok=True)
+        (work / "key").write_text(key)
+
+    timings = {}
+    t0 = time.perf_counter()
+    full = measurements(ds, cfg)
+    N = full.Z.shape[0]
+    coupled, (hi, hi_iters) = stage_plan(N, cfg)
+    timings["load"] = time.perf_counter() - t0
+    bar = tqdm(total=len(coupled) + 2, desc="fit", unit="stage", disable=not progress)
+    lo_file = None if work is None else work / "coupled.npy"
+    m_hi = downsample(full, hi)
+    if lo_file is not None and lo_file.exists():
+        theta_hi = np.load(lo_file)
+        bar.update(len(coupled))
+    else:
+        prev, theta = None, None
+        for w, iters in coupled:
+            t = time.perf_counter()
+            bar.set_description(f"fit: {w}x{w} coupled, {iters} iterations")
+            m_w = downsample(full, w)
+            if prev is None:
+                theta = initial_theta(m_w.Z.reshape(w * w, *m_w.Z.shape[2:]), _pre(m_w, emission), cfg.initial)
+            else:
+                theta = upsample_theta(prev, theta, m_w, cfg)
+            theta, _ = fit_coupled(m_w, theta, iters, emission, cfg)
+            prev = m_w
+            timings[f"coupled_{w}"] = time.perf_counter() - t
+            bar.update(1)
+        t = time.perf_counter()
+        if prev is None:
+            theta_hi = initial_theta(m_hi.Z.reshape(hi * hi, *m_hi.Z.shape[2:]), _pre(m_hi, emission), cfg.initial)
+        else:
+            theta_hi = np.asarray(upsample_theta(prev, theta, m_hi, cfg))
+        timings["upsample_to_per_pixel"] = time.perf_counter() - t
+        if lo_file is not None:
+            np.save(lo_file, theta_hi)
+
+    # Per-pixel stage: bands of rows, saved as they finish (resumable), mapped with dask.
+    t = time.perf_counter()
+    bar.set_description(f"fit: {hi}x{hi} per pixel, {hi_iters} iterations")
+    rows = max(1, cfg.chunk // hi)
+    theta_hi = np.array(theta_hi).reshape(hi, hi, -1)
+
+    def band(y0):
+        f = None if work is None else work / f"rows_{y0:05d}.npy"
+        if f is not None and f.exists():
+            return y0, np.load(f)
+        ys = slice(y0, min(y0 + rows, hi))
+        th = fit_pixels(m_hi, theta_hi[ys].reshape(-1, theta_hi.shape[-1]), hi_iters, emission, cfg, rows=ys)
+        if f is not None:
+            np.save(f.with_suffix(".tmp.npy"), th)
+            f.with_suffix(".tmp.npy").rename(f)
+        return y0, th
+
+    tasks = [dask.delayed(band)(y0) for y0 in range(0, hi, rows)]
+    done = client.gather(client.compute(tasks)) if client is not None else dask.compute(*tasks, scheduler="threads", num_workers=1)
+    for y0, th in done:
+        theta_hi[y0 : y0 + rows] = th.reshape(-1, hi, theta_hi.shape[-1])
+    timings["per_pixel"] = time.perf_counter() - t
+    bar.update(1)
+
+    t = time.perf_counter()
+    bar.set_description("fit: upsampling to the data resolution")
+    theta_full = np.asarray(upsample_theta(m_hi, theta_hi.reshape(hi * hi, -1), full, cfg)) if N > hi else theta_hi.reshape(N * N, -1)
+    timings["upsample_to_data"] = time.perf_counter() - t
+    bar.update(1)
+    bar.close()
+    timings["total"] = time.perf_counter() - t0
+
+    attrs = {"capture": {k: ds.attrs.get(k) for k in ("sample", "size", "seed", "generator") if k in ds.attrs},
+             "setup": ds.attrs["setup"], "emission": dataclasses.asdict(emission), "settings": json.loads(json.dumps(cfg.as_dict(), default=str)),
+             "stages": {"coupled": [list(s) for s in coupled], "per_pixel": [hi, hi_iters]}, "timings_s": timings}
+    res = results.result_dataset(maps(theta_full, full), ds.x.values, ds.y.values, attrs)
+    if out is not None:
+        store.write(res, out, overwrite=overwrite)
+        if work is not None and work_dir is None:
+            shutil.rmtree(work, ignore_errors=True)
+    return res

@@ -1,0 +1,107 @@
+"""Result stores: the recovered SVBRDF maps as an xarray Dataset in a zarr v3 store, and their
+export as linear EXR textures (paper Sec. 7, Fig. 7).
+
+Schema (``attrs['kind'] == 'result'``): ``a_d``, ``a_s`` (y, x, channel) diffuse and specular
+albedo (``a_s`` at normal incidence: the capture's Fresnel factor cancelled, Sec. 5.2;
+``a_s_observed`` before), ``sigma`` and ``gamma`` (y, x) glossiness and kurtosis, ``normal``
+(y, x, component) unit normals in the sample frame, and ``theta`` (y, x, unknown) the raw
+unknowns of :data:`paper_repro.model.UNKNOWNS`. Attributes: the fit settings, the monitor
+emission, the capture's geometry, stage timings, ``schema_version``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from .store import SCHEMA_VERSION, StoreError
+
+RESULT_VARIABLES = {
+    "a_d": ("y", "x", "channel"),
+    "a_s": ("y", "x", "channel"),
+    "a_s_observed": ("y", "x", "channel"),
+    "sigma": ("y", "x"),
+    "gamma": ("y", "x"),
+    "normal": ("y", "x", "component"),
+    "theta": ("y", "x", "unknown"),
+}
+UNITS = {
+    "a_d": "albedo relative to the calibration sheet",
+    "a_s": "specular albedo at normal incidence (Fresnel F0 = 0.06 cancelled)",
+    "a_s_observed": "specular lobe strength at the capture geometry",
+    "sigma": "glossiness (std of the half-vector lobe, tangent units)",
+    "gamma": "kurtosis (>= 1)",
+    "normal": "unit normal, sample frame (z up)",
+    "theta": "raw unknowns (paper_repro.model.UNKNOWNS)",
+}
+TEXTURES = {"diffuse": "a_d", "specular": "a_s", "glossiness": "sigma", "kurtosis": "gamma", "normal": "normal"}
+"""EXR file stem -> variable (export_textures)."""
+
+
+def result_dataset(maps: dict, x, y, attrs: dict) -> xr.Dataset:
+    """Build a result Dataset from maps (see module doc) and pixel coordinates."""
+    from .model import UNKNOWNS
+
+    ds = xr.Dataset({k: (dims, np.asarray(maps[k], np.float32), {"units": UNITS[k]}) for k, dims in RESULT_VARIABLES.items()},
+                    coords={"x": np.asarray(x, np.float32), "y": np.asarray(y, np.float32), "channel": np.arange(3),
+                            "component": np.arange(3), "unknown": np.arange(len(UNKNOWNS))},
+                    attrs={"schema_version": SCHEMA_VERSION, "kind": "result", "unknowns": list(UNKNOWNS), **attrs})
+    problems = validate_result(ds)
+    if problems:
+        raise StoreError("invalid result: " + "; ".join(problems))
+    return ds
+
+
+def validate_result(ds: xr.Dataset) -> list[str]:
+    """Problems with a result Dataset (empty when valid)."""
+    problems = []
+    if ds.attrs.get("kind") != "result":
+        problems.append(f"attrs['kind'] is {ds.attrs.get('kind')!r}, expected 'result'")
+    if ds.attrs.get("schema_version") != SCHEMA_VERSION:
+        problems.append(f"schema_version is {ds.attrs.get('schema_version')!r}, expected {SCHEMA_VERSION}")
+    for name, dims in RESULT_VARIABLES.items():
+        if name not in ds:
+            problems.append(f"missing variable {name!r}")
+        elif ds[name].dims != dims:
+            problems.append(f"{name} has dims {ds[name].dims}, expected {dims}")
+    if problems:
+        return problems
+    for name in RESULT_VARIABLES:
+        if not bool(np.isfinite(ds[name]).all()):
+            problems.append(f"{name} contains NaN or infinite values")
+    if bool((ds.sigma <= 0).any()) or bool((ds.gamma < 1).any()):
+        problems.append("sigma <= 0 or gamma < 1")
+    return problems
+
+
+def open_result(path) -> xr.Dataset:
+    """Open and validate a result store; :class:`~paper_repro.store.StoreError` says what is wrong."""
+    path = Path(path)
+    if not path.exists():
+        raise StoreError(f"no result store at {path}")
+    try:
+        ds = xr.open_zarr(path, consolidated=False)
+    except Exception as exc:  # noqa: BLE001
+        raise StoreError(f"{path} is not a readable zarr store: {exc}") from exc
+    problems = validate_result(ds)
+    if problems:
+        raise StoreError(f"{path} is not a valid result store: " + "; ".join(problems))
+    return ds
+
+
+def export_textures(ds: xr.Dataset, out_dir, overwrite: bool = False) -> list[Path]:
+    """Linear float EXR textures: diffuse and specular albedo (RGB), glossiness and kurtosis (Y),
+    normal map (RGB = x, y, z of the unit normal). Existing files are kept unless ``overwrite``."""
+    from .capture_io import write_exr
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = [out_dir / f"{stem}.exr" for stem in TEXTURES]
+    clash = [p.name for p in paths if p.exists()]
+    if clash and not overwrite:
+        raise StoreError(f"{out_dir} already holds {', '.join(clash)}; pass overwrite=True (--overwrite) to replace them")
+    for p, var in zip(paths, TEXTURES.values()):
+        write_exr(p, ds[var].values)
+    return paths

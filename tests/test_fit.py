@@ -1,0 +1,212 @@
+"""The reconstruction (Sec. 7, App. A, D, E): priors, LM, initial guess, monitor calibration,
+the multi-resolution fit against the simulator's ground truth, result stores and the CLI."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from paper_repro import calibration, evaluate, fit, initial, lm, model, priors, results, store
+from paper_repro.emission import MonitorEmission
+from paper_repro.setup import SampleGrid, desktop
+
+SMALL = fit.FitConfig(stages=((8, 12), (16, 3)), high_res=(32, 4))
+"""The paper's scheme scaled down to a 32 x 32 capture (coupled 8 and 16, per pixel at 32)."""
+
+
+def _smooth(shape, rng):
+    h, w = shape
+    return priors.Smoothness(jnp.asarray(rng.uniform(0.5, 2, (h, w - 1, 6)), jnp.float32), jnp.asarray(rng.uniform(0.5, 2, (h - 1, w, 6)), jnp.float32),
+                             0.7, 1.3, 25.0)
+
+
+def test_smoothness_operator_diagonal_and_adjoint():
+    """diag(R^T R) and v -> R^T R v agree with the explicit matrix of the linear residual."""
+    rng = np.random.default_rng(0)
+    shape = (4, 5)
+    s = _smooth(shape, rng)
+    R = np.asarray(jax.jacfwd(lambda t: priors.smoothness_residual(t, s))(jnp.zeros(shape + (10,), jnp.float32))).reshape(-1, 4 * 5 * 10)
+    np.testing.assert_allclose(np.asarray(priors.smoothness_diagonal(shape, s)).ravel(), np.diag(R.T @ R), rtol=1e-5)
+    v = rng.normal(size=shape + (10,)).astype(np.float32)
+    np.testing.assert_allclose(np.asarray(priors.smoothness_normal_matrix(s, shape)(jnp.asarray(v))).ravel(), R.T @ R @ v.ravel(), rtol=1e-4, atol=1e-3)
+
+
+def test_curl_prior_vanishes_on_height_field_normals():
+    """Normals of a height field (n_x = -dh/dx, n_y = -dh/dy with y up the image) have no curl;
+    a rotational field has (App. E's integrability prior)."""
+    h, w = 6, 7
+    y, x = np.meshgrid(-np.arange(h, dtype=np.float32), np.arange(w, dtype=np.float32), indexing="ij")  # y decreases down the rows
+    a, b, c = 0.01, -0.02, 0.015
+    theta = np.zeros((h, w, 10), np.float32)
+    theta[..., 8], theta[..., 9] = -(2 * a * x + b * y), -(b * x + 2 * c * y)
+    s = priors.Smoothness(jnp.zeros((h, w - 1, 6)), jnp.zeros((h - 1, w, 6)), 0.0, 0.0, 1.0)
+    assert float(jnp.abs(priors.smoothness_residual(jnp.asarray(theta), s)).max()) < 1e-6
+    theta[..., 8], theta[..., 9] = -0.01 * y, 0.01 * x  # curl 0.02 everywhere
+    curl = np.asarray(priors.smoothness_residual(jnp.asarray(theta), s))[-(h - 1) * (w - 1):]
+    np.testing.assert_allclose(curl, 0.02, rtol=1e-4)
+
+
+def test_albedo_weights_relax_at_edges():
+    """App. E: the albedo smoothness weight is 1/2 over the normalised DC's derivative: small across an edge."""
+    dc = np.ones((4, 6, 3))
+    dc[:, 3:] = 2.0
+    wx, wy = priors.albedo_weights(dc, np.ones((4, 6)), np.full((4, 6), 0.5))
+    assert wx.shape == (4, 5, 6) and wy.shape == (3, 6, 6)
+    assert wx[0, 2, 0] == pytest.approx(0.5) and wx[0, 2, 3] == pytest.approx(0.25)  # diffuse / specular normalisation
+    assert wx[0, 0, 0] == wy[0, 0, 0] == priors.SmoothnessPriors().max_albedo_weight  # flat data: capped
+
+
+@pytest.fixture(scope="module")
+def synthetic():
+    """Model-generated spectra (the analytic model itself, no gap) for 64 pixels with known theta."""
+    rng = np.random.default_rng(1)
+    P = 64
+    pts = np.c_[rng.uniform(-0.5, 0.5, (P, 2)), np.zeros(P)]
+    pre = model.precompute(desktop(), pts, MonitorEmission(0.7), dtype=jnp.float32)
+    n_xy = rng.normal(0, 0.05, (P, 2))
+    theta = model.pack(rng.uniform(0.1, 0.8, (P, 3)), rng.uniform(0.2, 0.9, (P, 3)), np.exp(rng.uniform(np.log(0.01), np.log(0.15), P)),
+                       rng.uniform(1.05, 2.5, P), n_xy).astype(np.float32)
+    Z = np.asarray(model.spectrum(jnp.asarray(theta), pre))
+    Z = Z + (rng.normal(0, 2e-5, Z.shape) + 1j * rng.normal(0, 2e-5, Z.shape))
+    return pre, theta, Z
+
+
+def test_best_albedos_are_exact_for_the_true_lobe(synthetic):
+    pre, theta, Z = synthetic
+    weak = lm.Priors(jnp.zeros(10), jnp.full(10, 1e-8))
+    th, _ = lm.best_albedos(jnp.asarray(theta[:, 6:]), lm.make_data(Z), pre, weak)
+    np.testing.assert_allclose(np.asarray(th)[:, :6], theta[:, :6], atol=5e-3)  # noise 2e-5 per measurement
+
+
+def test_initial_guess_is_exact_under_its_assumptions(synthetic):
+    """App. D: with no diffuse part and the lobe of (sigma0, gamma0, n0), a_s,0 is the true albedo."""
+    pre, _, _ = synthetic
+    P = pre.n_pixels
+    th = np.tile(model.pack(np.zeros(3), [0.3, 0.5, 0.7], 0.03, 1.03, np.zeros(2)), (P, 1)).astype(np.float32)
+    Z = np.asarray(model.spectrum(jnp.asarray(th), pre))
+    g = initial.initial_theta(Z, pre)
+    np.testing.assert_allclose(g[:, 3:6], th[:, 3:6], rtol=1e-4)
+    with pytest.raises(ValueError, match="frequencies"):
+        initial.initial_theta(Z[:, :2], pre._replace(frame=pre.frame._replace(omega=pre.frame.omega[:2])))
+
+
+def test_levenberg_marquardt_recovers_model_data(synthetic):
+    """From App. D's guess, the per-pixel LM (with its normal search where it stalls) recovers the
+    unknowns of model-generated data: normals within 0.5 degrees, albedos within 2%, log sigma within 0.05."""
+    pre, theta, Z = synthetic
+    data, pri = lm.make_data(Z, scale=lm.white_dc(pre)), lm.Priors.of()
+    g = jnp.asarray(initial.initial_theta(Z, pre))
+    th, _ = lm.lm_pixels(g, data, pre, pri, 20)
+    bad = np.asarray(lm.data_fraction(th, data, pre)) > 0.02
+    if bad.any():
+        cand, _ = lm.lm_pixels(lm.search_normals(th, data, pre, pri, centre=g[:, 8:10]), data, pre, pri, 20)
+        th = jnp.where(jnp.asarray(bad)[:, None], cand, th)
+    a_d, a_s, sigma, _, n = (np.asarray(v) for v in model.unpack(th))
+    t_d, t_s, t_sigma, _, t_n = (np.asarray(v) for v in model.unpack(jnp.asarray(theta)))
+    assert np.median(evaluate.normal_errors(n, t_n)) < 0.5
+    assert np.median(evaluate.relative_errors(a_s, t_s)) < 0.02
+    assert np.median(evaluate.relative_errors(a_d, t_d)) < 0.02
+    assert np.median(np.abs(np.log(sigma / t_sigma))) < 0.05
+
+
+@pytest.fixture(scope="module")
+def captures(tmp_path_factory):
+    from paper_repro.simulate.capture import simulate
+
+    d = tmp_path_factory.mktemp("fit")
+    return (simulate("paper", 16, progress=False, out=d / "paper_16.zarr"),
+            simulate("pynchon", 32, progress=False, out=d / "pynchon_32.zarr"), d)
+
+
+@pytest.fixture(scope="module")
+def monitor(captures):
+    paper, _, _ = captures
+    return calibration.calibrate_monitor(paper, reference_albedo=0.8)
+
+
+def test_monitor_calibration(monitor):
+    """App. A on the white-paper capture: the scale recovers the camera's (1 / full scale = 0.667)
+    and the Gaussian profile explains the data to a few percent (the simulated panel's profile
+    is not Gaussian)."""
+    emission, report = monitor
+    assert emission.c_E == pytest.approx(1 / 1.5, rel=0.03)
+    assert report["relative_rms_after"] < 0.5 * report["relative_rms_before"]
+    assert report["relative_rms_after"] < 0.05
+
+
+def test_reconstruction_against_ground_truth(captures, monitor, tmp_path):
+    """The whole scheme on a 32 x 32 simulated PYNCHON capture (glossy, scratched, heavy tailed):
+    measured normals median 0.0 / p95 < 1 degree, a_s 0.4%, log sigma 0.01, a_d 10%."""
+    _, pyn, _ = captures
+    emission, _ = monitor
+    res = fit.reconstruct(pyn, emission, SMALL, out=tmp_path / "r.zarr", progress=False)
+    m = evaluate.map_metrics({k: res[k].values for k in ("a_d", "a_s", "sigma", "normal")}, pyn)
+    assert m["normal_median_deg"] < 1.5 and m["normal_p95_deg"] < 5.0
+    assert m["a_s_median_rel"] < 0.05
+    assert m["log_sigma_median_abs"] < 0.1
+    assert m["a_d_median_rel"] < 0.3
+    assert evaluate.held_out_error(res.theta.values, pyn, emission) < 0.05
+    back = results.open_result(tmp_path / "r.zarr")
+    assert back.attrs["stages"] == {"coupled": [[8, 12], [16, 3]], "per_pixel": [32, 4]}
+    with pytest.raises(store.StoreError, match="exists"):
+        fit.reconstruct(pyn, emission, SMALL, out=tmp_path / "r.zarr", progress=False)
+
+
+def test_interrupted_fit_resumes_from_saved_bands(captures, monitor, tmp_path):
+    """Bands of the per-pixel stage already in the work directory are not fitted again."""
+    _, pyn, _ = captures
+    emission, _ = monitor
+    cfg = fit.FitConfig(stages=((8, 2),), high_res=(32, 1), chunk=512)  # bands of 16 rows
+    work = tmp_path / "work"
+    first = fit.reconstruct(pyn, emission, cfg, work_dir=work, progress=False)
+    bands = sorted(work.glob("rows_*.npy"))
+    assert len(bands) == 2 and (work / "coupled.npy").exists()
+    marked = np.load(bands[1])
+    marked[:, 6] = np.log(0.123)  # as if the interrupted run had written this
+    np.save(bands[1], marked)
+    again = fit.reconstruct(pyn, emission, cfg, work_dir=work, progress=False)
+    np.testing.assert_allclose(again.sigma.values[16:], 0.123, rtol=1e-5)
+    np.testing.assert_array_equal(again.sigma.values[:16], first.sigma.values[:16])
+
+
+def test_saturated_measurements_are_masked(captures):
+    _, pyn, _ = captures
+    clipped = pyn.copy()
+    photos = clipped.photos.values.copy()
+    photos[-2, 3, 4, 1] = 1.0  # the window photo clipped at one pixel, green
+    m = fit.measurements(clipped.assign(photos=(clipped.photos.dims, photos)))
+    assert not m.mask[3, 4, 0, 1] and m.mask[3, 4, 0, 0] and m.mask[3, 4, 1:].all()
+    assert m.mask.sum() == m.mask.size - 1
+
+
+def test_result_store_and_textures(captures, monitor, tmp_path):
+    _, pyn, _ = captures
+    emission, _ = monitor
+    res = fit.reconstruct(pyn, emission, fit.FitConfig(stages=(), high_res=(32, 1)), progress=False)
+    paths = results.export_textures(res, tmp_path / "tex")
+    assert sorted(p.name for p in paths) == sorted(f"{k}.exr" for k in results.TEXTURES)
+    from paper_repro.capture_io import read_photo
+
+    np.testing.assert_allclose(read_photo(tmp_path / "tex" / "diffuse.exr"), res.a_d.values, rtol=1e-6)
+    with pytest.raises(store.StoreError, match="overwrite"):
+        results.export_textures(res, tmp_path / "tex")
+    bad = res.assign(sigma=res.sigma * np.nan)
+    assert any("NaN" in p for p in results.validate_result(bad))
+
+
+def test_cli_calibrate_fit_evaluate_export(captures, tmp_path, capsys):
+    import json
+
+    from paper_repro import cli
+
+    paper, pyn, d = captures
+    mon = tmp_path / "monitor.json"
+    assert cli.main(["calibrate", str(d / "paper_16.zarr"), "--out", str(mon), "--reference-albedo", "0.8"]) == 0
+    assert calibration.load_emission(mon).c_E == pytest.approx(1 / 1.5, rel=0.03)
+    assert cli.main(["fit", str(d / "pynchon_32.zarr"), "--monitor", str(mon), "--out", str(tmp_path / "r.zarr"), "--per-pixel-size", "32", "--quiet"]) == 0
+    capsys.readouterr()
+    assert cli.main(["evaluate", str(tmp_path / "r.zarr"), "--truth", str(d / "pynchon_32.zarr"), "--no-relight"]) == 0
+    metrics = json.loads(capsys.readouterr().out)
+    assert metrics["normal_median_deg"] < 1.5
+    assert cli.main(["export", str(tmp_path / "r.zarr"), "--out", str(tmp_path / "tex")]) == 0
+    assert cli.main(["fit", str(d / "pynchon_32.zarr"), "--monitor", str(tmp_path / "missing.json"), "--out", str(tmp_path / "r2.zarr")]) == 2
