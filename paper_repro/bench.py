@@ -149,6 +149,87 @@ def bench_simulate(sample: str, size: int) -> dict:
     return {"sample": sample, "size": size, **res, "goal_seconds": goal_s, "goal_peak_rss_gib": 4.0}
 
 
+def _lm_problem(P: int, seed: int = 5):
+    """Model-generated spectra with camera-like noise for P pixels, App. D's guess, the data and priors."""
+    from . import initial, lm
+    from .emission import MonitorEmission
+
+    rng = np.random.default_rng(seed)
+    pts = np.c_[rng.uniform(-0.5, 0.5, (P, 2)), np.zeros(P)]
+    pre = model.precompute(desktop(), pts, MonitorEmission(0.67), dtype=jnp.float32)
+    theta = model.pack(rng.uniform(0.1, 0.8, (P, 3)), rng.uniform(0.1, 0.9, (P, 3)), np.exp(rng.uniform(np.log(0.01), np.log(0.2), P)),
+                       1 + np.exp(rng.normal(-1, 0.5, P)), rng.normal(0, 0.03, (P, 2))).astype(np.float32)
+    Z = np.asarray(model.spectrum(jnp.asarray(theta), pre))
+    Z = (Z + 5e-4 * (rng.normal(size=Z.shape) + 1j * rng.normal(size=Z.shape))).astype(np.complex64)
+    data = lm.make_data(Z, scale=lm.white_dc(pre))
+    return pre, data, lm.Priors.of(), jnp.asarray(initial.initial_theta(Z, pre)), theta
+
+
+def bench_lm(P: int = 4096, steps=(4, 8, 16), repeat: int = 2) -> dict:
+    """The per-pixel LM stage on one problem (model-generated data with noise, App. D's start):
+    the in-house batched step (:func:`paper_repro.lm.lm_pixels`), optimistix's and jaxopt's
+    Levenberg-Marquardt vmapped over pixels, each with the same residual (data x 160 and App. E's
+    point priors) and the same iteration budgets. Reported: time, median final cost, and the
+    share of pixels within 1% of the best cost any solver found."""
+    import warnings
+
+    import optimistix as optx
+
+    from . import lm
+
+    pre, data, pri, theta0, _ = _lm_problem(P)
+    sw = jnp.sqrt(data.w)
+    sq = jnp.sqrt(pri.inv_var)
+
+    def residual(th, args):
+        pix, Z, s = args
+        pre1 = model.Precomputed(jax.tree.map(lambda v: v[None], pix), pre.frame)
+        r = (model._spectrum(th[None], pre1)[0] - Z) * s
+        return jnp.concatenate([r.real.ravel(), r.imag.ravel(), (th - pri.mu) * sq])
+
+    args = (pre.pixels, data.Z, sw)
+    cost = lambda th: jax.vmap(lambda t, a, b, c: jnp.sum(residual(t, (a, b, c)) ** 2))(th, *args)
+    runs = {}
+    for n in steps:
+        inhouse = jax.jit(lambda th: lm.lm_pixels(th, data, pre, pri, n)[0])
+        solver = optx.LevenbergMarquardt(rtol=1e-8, atol=1e-8)
+        ox = jax.jit(jax.vmap(lambda th, a, b, c: optx.least_squares(residual, solver, th, args=(a, b, c), max_steps=n, throw=False).value))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            import jaxopt
+
+            jo_solver = jaxopt.LevenbergMarquardt(residual_fun=lambda th, a, b, c: residual(th, (a, b, c)), maxiter=n, tol=1e-12)
+        jo = jax.jit(jax.vmap(lambda th, a, b, c: jo_solver.run(th, a, b, c).params))
+        outs = {"in_house": lambda: inhouse(theta0), "optimistix": lambda: ox(theta0, *args), "jaxopt": lambda: jo(theta0, *args)}
+        for name, fn in outs.items():
+            runs[(name, n)] = (_best_time(fn, repeat), np.asarray(cost(fn())))
+    best = np.min(np.stack([c for _, c in runs.values()]), axis=0)
+    rows = [{"solver": k[0], "iterations": k[1], "seconds": t, "median_cost": float(np.median(c)),
+             "share_within_1pct_of_best": float(np.mean(c <= best * 1.01 + 1e-6))} for k, (t, c) in runs.items()]
+    return {"pixels": P, "rows": rows}
+
+
+def bench_fit(capture: str, monitor: str, per_pixel_size: int | None = None) -> dict:
+    """Wall time per stage and peak memory of a whole reconstruction (fresh process)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import json, resource, time\n"
+        "from paper_repro import calibration, fit, store\n"
+        f"ds = store.open_capture({capture!r}); em = calibration.load_emission({monitor!r})\n"
+        f"cfg = fit.FitConfig() if {per_pixel_size!r} is None else fit.FitConfig(high_res=({per_pixel_size!r}, 4))\n"
+        "res = fit.reconstruct(ds, em, cfg, progress=False)\n"
+        "print(json.dumps({'timings_s': res.attrs['timings_s'], 'size': ds.sizes['y'], 'stages': res.attrs['stages'], "
+        "'peak_rss_gib': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    res = json.loads(out.stdout.strip().splitlines()[-1])
+    paper = {"coupled": 15 * 60.0, "per_pixel": 90 * 60.0, "upsample": 10 * 60.0, "total": 2 * 3600.0}
+    return {"capture": capture, **res, "paper_matlab_quad_core_s": paper, "goal_total_s": 120.0 if res["size"] == 1024 else None,
+            "goal_peak_rss_gib": 8.0}
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=512, help="pixels per side for the model throughput")
@@ -157,14 +238,22 @@ def main(argv=None) -> dict:
     ap.add_argument("--out", type=Path, default=Path("figures/benchmark.json"))
     ap.add_argument("--simulate-sizes", type=int, nargs="*", default=[256], help="capture sizes to simulate (1024: about 40 min)")
     ap.add_argument("--simulate-sample", default="pynchon")
+    ap.add_argument("--lm-pixels", type=int, default=4096, help="pixels of the LM comparison (0: skip)")
+    ap.add_argument("--fit-capture", default=None, help="capture store to reconstruct (e.g. data/pynchon_1024.zarr)")
+    ap.add_argument("--fit-monitor", default=None, help="monitor calibration JSON for --fit-capture")
+    ap.add_argument("--skip", nargs="*", default=[], choices=["model", "quadrature", "simulate"], help="sections to leave out")
     args = ap.parse_args(argv)
-    report = {
-        "machine": {"platform": platform.platform(), "cpus": os.cpu_count(), "jax": jax.__version__, "device": str(jax.devices()[0])},
-        "model": bench_model(args.size, args.chunk, args.repeat),
-    }
-    per_pixel = report["model"]["spectrum_s"] / report["model"]["pixels"]
-    report["analytic_vs_quadrature"] = bench_quadrature(per_pixel)
-    report["simulate"] = [bench_simulate(args.simulate_sample, n) for n in args.simulate_sizes]
+    report = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(), "jax": jax.__version__, "device": str(jax.devices()[0])}}
+    if "model" not in args.skip:
+        report["model"] = bench_model(args.size, args.chunk, args.repeat)
+    if "quadrature" not in args.skip and "model" in report:
+        report["analytic_vs_quadrature"] = bench_quadrature(report["model"]["spectrum_s"] / report["model"]["pixels"])
+    if "simulate" not in args.skip:
+        report["simulate"] = [bench_simulate(args.simulate_sample, n) for n in args.simulate_sizes]
+    if args.lm_pixels:
+        report["lm_comparison"] = bench_lm(args.lm_pixels)
+    if args.fit_capture:
+        report["fit"] = bench_fit(args.fit_capture, args.fit_monitor)
     # Merge into an existing report (other benchmarks write their own sections).
     old = json.loads(args.out.read_text()) if args.out.exists() else {}
     old.update(report)
@@ -172,17 +261,25 @@ def main(argv=None) -> dict:
     tmp = args.out.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(old, indent=2))
     tmp.replace(args.out)
-    m, q = report["model"], report["analytic_vs_quadrature"]
-    print(f"model, {m['pixels']} px x {m['frequencies']} freq x 3 ch: spectrum {m['spectrum_s']:.3f} s, "
-          f"+ compact Jacobian {m['spectrum_and_compact_jacobian_s']:.3f} s, + full Jacobian "
-          f"{m['spectrum_and_full_jacobian_s']:.3f} s (goal {m['goal_spectrum_and_jacobian_s']:.2f} s); plain AD "
-          f"{m['spectrum_and_compact_jacobian_by_plain_autodiff_s']:.3f} s")
-    for r in q["rows"]:
+    if "model" in report:
+        m = report["model"]
+        print(f"model, {m['pixels']} px x {m['frequencies']} freq x 3 ch: spectrum {m['spectrum_s']:.3f} s, "
+              f"+ compact Jacobian {m['spectrum_and_compact_jacobian_s']:.3f} s, + full Jacobian "
+              f"{m['spectrum_and_full_jacobian_s']:.3f} s (goal {m['goal_spectrum_and_jacobian_s']:.2f} s); plain AD "
+              f"{m['spectrum_and_compact_jacobian_by_plain_autodiff_s']:.3f} s")
+    for r in report.get("analytic_vs_quadrature", {}).get("rows", []):
         print(f"sigma={r['sigma']:<5} brute force h={r['grid_spacing']:.4f} ({r['grid_nodes']} nodes, err {r['quadrature_rel_error']:.1e}): "
               f"{r['quadrature_s_per_pixel'] * 1e3:.2f} ms/px vs analytic {r['analytic_s_per_pixel'] * 1e6:.2f} us/px: {r['speedup']:.0f}x")
-    for r in report["simulate"]:
+    for r in report.get("simulate", []):
         print(f"simulate {r['sample']} {r['size']}x{r['size']} ({r['photos']} photos + relighting + calibration): "
               f"{r['seconds']:.0f} s (goal {r['goal_seconds']} s), peak {r['peak_rss_gib']:.2f} GiB (goal 4)")
+    for r in report.get("lm_comparison", {}).get("rows", []):
+        print(f"LM {r['solver']:<10} {r['iterations']:>2} iterations: {r['seconds']:.2f} s, median cost {r['median_cost']:.3g}, "
+              f"{100 * r['share_within_1pct_of_best']:.0f}% of pixels within 1% of the best")
+    if "fit" in report:
+        f = report["fit"]
+        print(f"fit {f['size']}x{f['size']}: " + ", ".join(f"{k} {v:.1f} s" for k, v in f["timings_s"].items())
+              + f"; peak {f['peak_rss_gib']:.2f} GiB (paper: about 2 h in Matlab on a quad-core laptop)")
     print(f"report written to {args.out}")
     return report
 
