@@ -15,13 +15,13 @@ datasets:
   cli: paper-repro simulate paper --size 128 --seed 0 --out data/paper_128.zarr
   summary:
     mean_dc:
-    - 0.016056
-    - 0.016064
-    - 0.016064
+    - 0.016065
+    - 0.016065
+    - 0.016053
     mean_window_photo:
-    - 0.017275
-    - 0.01728
+    - 0.017283
     - 0.017282
+    - 0.017271
     mean_a_d:
     - 0.800116
     - 0.800116
@@ -42,21 +42,21 @@ datasets:
   cli: paper-repro simulate mix --size 128 --seed 0 --out data/mix_128.zarr
   summary:
     mean_dc:
-    - 0.072386
-    - 0.074505
-    - 0.070786
+    - 0.072379
+    - 0.074488
+    - 0.070745
     mean_window_photo:
-    - 0.073557
-    - 0.075613
-    - 0.071783
+    - 0.073549
+    - 0.075595
+    - 0.07174
     mean_a_d:
-    - 0.639537
-    - 0.591365
-    - 0.523358
+    - 0.639556
+    - 0.591398
+    - 0.523268
     mean_a_s:
-    - 0.153734
-    - 0.163161
-    - 0.156092
+    - 0.153719
+    - 0.163143
+    - 0.156075
     mean_sigma: 0.180723
 - id: pynchon_128
   stands_in_for: 'PYNCHON: worn glossy plastic book cover, scratches and scuffs, heavy-tailed lobes'
@@ -69,21 +69,21 @@ datasets:
   cli: paper-repro simulate pynchon --size 128 --seed 0 --out data/pynchon_128.zarr
   summary:
     mean_dc:
-    - 0.361421
-    - 0.354347
-    - 0.353081
+    - 0.361441
+    - 0.354342
+    - 0.35302
     mean_window_photo:
-    - 0.363515
-    - 0.355897
-    - 0.354539
+    - 0.363535
+    - 0.355892
+    - 0.354477
     mean_a_d:
-    - 0.6325
-    - 0.275865
-    - 0.213606
+    - 0.632458
+    - 0.275795
+    - 0.213602
     mean_a_s:
-    - 0.799877
-    - 0.799877
-    - 0.799877
+    - 0.800031
+    - 0.800031
+    - 0.800031
     mean_sigma: 0.025759
 - id: eco_128
   stands_in_for: 'ECO: heavy paper jacket with debossed letters, a shiny swirl, very wide specular'
@@ -96,21 +96,21 @@ datasets:
   cli: paper-repro simulate eco --size 128 --seed 0 --out data/eco_128.zarr
   summary:
     mean_dc:
-    - 0.048414
-    - 0.049693
-    - 0.046144
+    - 0.04843
+    - 0.0497
+    - 0.046125
     mean_window_photo:
-    - 0.049495
-    - 0.050869
-    - 0.047051
+    - 0.04951
+    - 0.050875
+    - 0.047031
     mean_a_d:
-    - 0.549232
-    - 0.612527
-    - 0.434942
+    - 0.549315
+    - 0.612471
+    - 0.434874
     mean_a_s:
-    - 0.320725
-    - 0.320725
-    - 0.320725
+    - 0.320751
+    - 0.320751
+    - 0.320751
     mean_sigma: 0.269626
 - id: crumpled_128
   stands_in_for: 'CRUMPLED: crumpled paper with near-mirror tape (sigma near 0.004)'
@@ -123,21 +123,21 @@ datasets:
   cli: paper-repro simulate crumpled --size 128 --seed 0 --out data/crumpled_128.zarr
   summary:
     mean_dc:
-    - 0.051079
-    - 0.050907
-    - 0.050473
+    - 0.051085
+    - 0.050904
+    - 0.050459
     mean_window_photo:
-    - 0.052358
-    - 0.05217
-    - 0.051706
+    - 0.052363
+    - 0.052167
+    - 0.051691
     mean_a_d:
-    - 0.746342
-    - 0.737215
-    - 0.715585
+    - 0.74633
+    - 0.737055
+    - 0.715576
     mean_a_s:
-    - 0.119714
-    - 0.119714
-    - 0.119714
+    - 0.119694
+    - 0.119694
+    - 0.119694
     mean_sigma: 0.185621
 - id: tile_128
   stands_in_for: 'TILE: moderately specular tile, repeating texture, steep holes'
@@ -150,21 +150,21 @@ datasets:
   cli: paper-repro simulate tile --size 128 --seed 0 --out data/tile_128.zarr
   summary:
     mean_dc:
-    - 0.171661
-    - 0.172242
-    - 0.172528
+    - 0.171663
+    - 0.172229
+    - 0.172474
     mean_window_photo:
-    - 0.173091
-    - 0.173713
-    - 0.174023
+    - 0.173092
+    - 0.173701
+    - 0.173968
     mean_a_d:
-    - 0.543175
-    - 0.571647
-    - 0.585738
+    - 0.543158
+    - 0.571641
+    - 0.585743
     mean_a_s:
-    - 0.445501
-    - 0.445501
-    - 0.445501
+    - 0.445509
+    - 0.445509
+    - 0.445509
     mean_sigma: 0.074219
 - id: bluebook_128
   stands_in_for: 'BLUEBOOK (Fig. 8): worn laminated book cover, laptop screen'
@@ -177,21 +177,21 @@ datasets:
   cli: paper-repro simulate bluebook --size 128 --seed 0 --out data/bluebook_128.zarr
   summary:
     mean_dc:
-    - 0.440963
-    - 0.441909
-    - 0.445168
+    - 0.441001
+    - 0.441913
+    - 0.44511
     mean_window_photo:
-    - 0.44381
-    - 0.444868
-    - 0.448531
+    - 0.443847
+    - 0.444872
+    - 0.448473
     mean_a_d:
-    - 0.133212
-    - 0.205944
-    - 0.462121
+    - 0.133213
+    - 0.205956
+    - 0.462091
     mean_a_s:
-    - 0.900135
-    - 0.900135
-    - 0.900135
+    - 0.899966
+    - 0.899966
+    - 0.899966
     mean_sigma: 0.017675
 - id: brushed_128
   stands_in_for: 'failure case of Fig. 11: anisotropic brushed metal'
@@ -204,21 +204,21 @@ datasets:
   cli: paper-repro simulate brushed --size 128 --seed 0 --out data/brushed_128.zarr
   summary:
     mean_dc:
-    - 0.354896
-    - 0.335222
-    - 0.315535
+    - 0.354915
+    - 0.335216
+    - 0.315473
     mean_window_photo:
-    - 0.356182
-    - 0.336436
-    - 0.31668
+    - 0.3562
+    - 0.336431
+    - 0.316619
     mean_a_d:
-    - 0.019999
-    - 0.019999
-    - 0.019999
+    - 0.02
+    - 0.02
+    - 0.02
     mean_a_s:
-    - 0.900135
-    - 0.84988
-    - 0.799877
+    - 0.899966
+    - 0.85003
+    - 0.800031
     mean_sigma: 0.03
 - id: towel_128
   stands_in_for: 'failure case of Fig. 11: towel with self-shadowing'
@@ -231,16 +231,16 @@ datasets:
   cli: paper-repro simulate towel --size 128 --seed 0 --out data/towel_128.zarr
   summary:
     mean_dc:
-    - 0.011725
-    - 0.009218
-    - 0.00838
+    - 0.011733
+    - 0.009219
+    - 0.008372
     mean_window_photo:
-    - 0.012631
-    - 0.009928
-    - 0.009027
+    - 0.012638
+    - 0.009929
+    - 0.009018
     mean_a_d:
-    - 0.596054
-    - 0.468327
+    - 0.596053
+    - 0.468328
     - 0.425753
     mean_a_s:
     - 0.0

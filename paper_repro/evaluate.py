@@ -93,3 +93,33 @@ def evaluate(result: xr.Dataset, truth: xr.Dataset, relight: bool = True) -> dic
     if relight:
         out["relight_psnr_db"] = relight_psnr(result, truth, emission)
     return out
+
+
+def relight_psnr(result: xr.Dataset, truth: xr.Dataset, emission) -> dict:
+    """PSNR (dB) of the fitted maps rendered under the simulated capture's white disks
+    (:mod:`paper_repro.render`) against its relighting photos, per view and light, and the
+    minimum per view. The photos also hold the panel's black level (the rest of the screen glows
+    at ``black_level`` of white) and the room's ambient light; both are added by linearity from
+    the capture's display and camera attributes, in the fit's units (``c_E`` = camera units)."""
+    from . import render
+    from .fit import setup_of
+    from .setup import Setup
+
+    at = truth.attrs
+    mk = lambda s: Setup(np.array(s["T"]), np.array(s["t"]), np.array(s["E"]), s["aspect"], s["meters_per_unit"], s.get("name", ""))
+    setup = setup_of(truth)
+    X, Y = np.meshgrid(truth.x.values, truth.y.values)
+    pts = np.stack([X, Y, np.zeros_like(X)], -1)
+    maps = {k: result[k].values for k in render.MAP_NAMES}
+    black, ambient = at["display"]["black_level"], at["camera"]["ambient"]
+    room = ambient * emission.c_E * (maps["a_d"] + 0.05 * maps["a_s"])
+    out = {}
+    for v, (name, vs) in enumerate(at["views"].items()):
+        view = mk(vs)
+        glow = render.render_maps(maps, pts, setup, np.ones((9, 16)), emission=emission, view=view)
+        vals = []
+        for li, light in enumerate(at["lights"]):
+            rad = render.render_maps(maps, pts, setup, tuple(light), emission=emission, view=view)
+            vals.append(float(render.psnr((1 - black) * rad + black * glow + room, truth.relight.values[v, li])))
+        out[name] = {"per_light": vals, "min": min(vals)}
+    return out

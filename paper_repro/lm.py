@@ -38,7 +38,11 @@ BOUNDS = {
     model.N_X: (-2.0, 2.0),
     model.N_Y: (-2.0, 2.0),
 }
-"""Box the steps are projected on (albedos are kept >= 0)."""
+"""Box the steps are projected on (albedos: see :data:`MAX_ALBEDO`)."""
+
+MAX_ALBEDO = (2.0, 3.0)
+"""Upper bounds of a_d and of the observed a_s (lower bounds 0): a lobe that barely reaches the
+screen can otherwise buy a fit with an absurd albedo, which a new light or view then exposes."""
 
 
 class Data(NamedTuple):
@@ -95,8 +99,9 @@ def limit_step(delta):
 
 
 def project(theta):
-    """Keep a step inside :data:`BOUNDS` and the albedos non-negative."""
-    theta = theta.at[..., :6].set(jnp.maximum(theta[..., :6], 0.0))
+    """Keep a step inside :data:`BOUNDS` and :data:`MAX_ALBEDO`."""
+    theta = theta.at[..., :3].set(jnp.clip(theta[..., :3], 0.0, MAX_ALBEDO[0]))
+    theta = theta.at[..., 3:6].set(jnp.clip(theta[..., 3:6], 0.0, MAX_ALBEDO[1]))
     for k, (lo, hi) in BOUNDS.items():
         theta = theta.at[..., k].set(jnp.clip(theta[..., k], lo, hi))
     return theta
@@ -216,7 +221,7 @@ def best_albedos(q, data: Data, pre: model.Precomputed, pri: Priors):
     # the non-negative solution: if one is negative, the other alone
     only_d, only_s = jnp.maximum(b1 / A11, 0.0), jnp.maximum(b2 / A22, 0.0)
     a_d, a_s = jnp.where(a_s < 0, only_d, jnp.where(a_d < 0, 0.0, a_d)), jnp.where(a_s < 0, 0.0, jnp.where(a_d < 0, only_s, a_s))
-    theta = jnp.concatenate([a_d, a_s, q], -1)
+    theta = project(jnp.concatenate([a_d, a_s, q], -1))
     return theta, pixel_costs(theta, data, pre, pri)
 
 
