@@ -210,7 +210,8 @@ def bench_lm(P: int = 4096, steps=(4, 8, 16), repeat: int = 2) -> dict:
 
 
 def bench_fit(capture: str, monitor: str, per_pixel_size: int | None = None) -> dict:
-    """Wall time per stage and peak memory of a whole reconstruction (fresh process)."""
+    """Wall time per stage, CPU time and peak memory of a whole reconstruction (fresh process;
+    compilation included, as a user running ``paper-repro fit`` pays it)."""
     import subprocess
     import sys
 
@@ -220,8 +221,9 @@ def bench_fit(capture: str, monitor: str, per_pixel_size: int | None = None) -> 
         f"ds = store.open_capture({capture!r}); em = calibration.load_emission({monitor!r})\n"
         f"cfg = fit.FitConfig() if {per_pixel_size!r} is None else fit.FitConfig(high_res=({per_pixel_size!r}, 4))\n"
         "res = fit.reconstruct(ds, em, cfg, progress=False)\n"
+        "ru = resource.getrusage(resource.RUSAGE_SELF)\n"
         "print(json.dumps({'timings_s': res.attrs['timings_s'], 'size': ds.sizes['y'], 'stages': res.attrs['stages'], "
-        "'peak_rss_gib': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}))\n"
+        "'cpu_s': ru.ru_utime + ru.ru_stime, 'peak_rss_gib': ru.ru_maxrss / 2**20}))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     res = json.loads(out.stdout.strip().splitlines()[-1])

@@ -18,15 +18,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
-from . import fresnel, lm, model, priors
+from . import fresnel, lm, model, priors, upsample
 from .emission import MonitorEmission
 from .initial import InitialGuess, initial_theta
 from .setup import Setup
-from .store import PHOTO_KINDS, SCHEMA_VERSION
+from .store import PHOTO_KINDS
 
 
 @dataclass(frozen=True)
@@ -154,8 +155,6 @@ def fit_coupled(m: Measurements, theta, iterations: int, emission: MonitorEmissi
 
 
 def _take(tree, idx):
-    import jax
-
     return jax.tree.map(lambda v: v[idx], tree)
 
 
@@ -188,8 +187,6 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
 
 def upsample_theta(lo: Measurements, theta_lo, hi: Measurements, cfg: FitConfig) -> np.ndarray:
     """Sec. 7.2: theta at ``hi``'s resolution from the solution at ``lo``'s, (W*W, 10)."""
-    from . import upsample
-
     w, W = lo.Z.shape[0], hi.Z.shape[0]
     out = upsample.upsample(data_vectors(lo.Z, lo.mask), np.asarray(theta_lo).reshape(w, w, -1),
                             data_vectors(hi.Z, hi.mask), window=cfg.upsample_window)

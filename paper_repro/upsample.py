@@ -40,7 +40,7 @@ exposure, of the data's units and of its length :math:`K`; without it the constr
 irrelevant for bright and dominant for dark pixels. :math:`\lambda = 1`, the "comparable" weight,
 is a soft constraint in the paper's sense: where the data are explained by a convex combination
 (the usual case: block-averaged data, edges between materials) the weights sum to 1 within the
-noise (0.07 % median, 0.7 % worst in the tests), and a darker or brighter fine pixel moves the
+noise (0.07 % median, 0.8 % worst in the tests), and a darker or brighter fine pixel moves the
 sum only half-way.
 
 Solver. Per pixel this is a 25-variable non-negative quadratic programme

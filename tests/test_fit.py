@@ -8,7 +8,7 @@ import pytest
 
 from paper_repro import calibration, evaluate, fit, initial, lm, model, priors, results, store
 from paper_repro.emission import MonitorEmission
-from paper_repro.setup import SampleGrid, desktop
+from paper_repro.setup import desktop
 
 SMALL = fit.FitConfig(stages=((8, 12), (16, 3)), high_res=(32, 4))
 """The paper's scheme scaled down to a 32 x 32 capture (coupled 8 and 16, per pixel at 32)."""
