@@ -154,6 +154,10 @@ def fit_coupled(m: Measurements, theta, iterations: int, emission: MonitorEmissi
     return np.asarray(th), float(cost)
 
 
+REFIT_BLOCK = 1024
+"""Pixels per call of the per-pixel stage's normal search (padded: one compiled shape)."""
+
+
 def _take(tree, idx):
     return jax.tree.map(lambda v: v[idx], tree)
 
@@ -174,14 +178,16 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     bad = np.flatnonzero(np.asarray(lm.data_fraction(th, data, pre)) > cfg.refit_fraction)
     if len(bad) == 0:
         return np.asarray(th)
-    n = 1 << int(np.ceil(np.log2(max(len(bad), 256))))  # padded: few compiled sizes
-    idx = np.pad(bad, (0, n - len(bad)), mode="edge")
-    sub_pre, sub_data = pre._replace(pixels=_take(pre.pixels, idx)), _take(data, idx)
-    cand = lm.search_normals(th[idx], sub_data, sub_pre, pri, centre=start[idx, 8:10])
-    cand, c_new = lm.lm_pixels(cand, sub_data, sub_pre, pri, 2 * iterations)
-    keep = np.asarray(c_new < cost[idx])[: len(bad)]
     th = np.array(th)
-    th[bad[keep]] = np.asarray(cand)[: len(bad)][keep]
+    block = REFIT_BLOCK
+    for i in range(0, len(bad), block):  # fixed-size blocks (padded): one compiled shape
+        part_idx = bad[i : i + block]
+        idx = np.pad(part_idx, (0, block - len(part_idx)), mode="edge")
+        sub_pre, sub_data = pre._replace(pixels=_take(pre.pixels, idx)), _take(data, idx)
+        cand = lm.search_normals(jnp.asarray(th[idx]), sub_data, sub_pre, pri, centre=start[idx, 8:10])
+        cand, c_new = lm.lm_pixels(cand, sub_data, sub_pre, pri, 2 * iterations)
+        keep = np.asarray(c_new < cost[idx])[: len(part_idx)]
+        th[part_idx[keep]] = np.asarray(cand)[: len(part_idx)][keep]
     return th
 
 
