@@ -69,46 +69,40 @@ def _patterns(args) -> int:
     return 0
 
 
-def _simulate(args) -> int:
-    from .simulate.capture import simulate
+def _refuse_overwrite(out, overwrite: bool) -> Path:
+    """Fail early (before long work) when ``out`` exists and ``--overwrite`` was not given."""
     from .store import StoreError
 
-    out = Path(args.out)
-    if out.exists() and not args.overwrite:
-        print(f"error: {out} exists; pass --overwrite to replace it", file=sys.stderr)
-        return 2
-    try:
-        simulate(args.name, args.size, seed=args.seed, progress=not args.quiet, out=out, overwrite=args.overwrite)
-    except (ValueError, StoreError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    out = Path(out)
+    if out.exists() and not overwrite:
+        raise StoreError(f"{out} exists; pass --overwrite to replace it")
+    return out
+
+
+def _simulate(args) -> int:
+    from .simulate.capture import simulate
+
+    out = _refuse_overwrite(args.out, args.overwrite)
+    simulate(args.name, args.size, seed=args.seed, progress=not args.quiet, out=out, overwrite=args.overwrite)
     print(f"wrote {out}")
     return 0
 
 
 def _import(args) -> int:
-    from .capture_io import ImportError_, import_capture
-    from .store import StoreError, write
+    from .capture_io import import_capture
+    from .store import write
 
-    try:
-        ds = import_capture(args.photo_dir, args.geometry)
-        write(ds, args.out, overwrite=args.overwrite)
-    except (ImportError_, StoreError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    ds = import_capture(args.photo_dir, args.geometry)
+    write(ds, args.out, overwrite=args.overwrite)
     print(f"imported {ds.sizes['photo']} photos ({ds.sizes['y']}x{ds.sizes['x']}) into {args.out}")
     return 0
 
 
 def _export_photos(args) -> int:
     from .capture_io import export_capture
-    from .store import StoreError, open_capture
+    from .store import open_capture
 
-    try:
-        export_capture(open_capture(args.store), args.out)
-    except StoreError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    export_capture(open_capture(args.store), args.out)
     print(f"wrote photos and geometry.yaml to {args.out}")
     return 0
 
@@ -134,17 +128,10 @@ def _data_summarize(args) -> int:
 
 def _calibrate(args) -> int:
     from .calibration import calibrate_monitor, save_emission
-    from .store import StoreError, open_capture
+    from .store import open_capture
 
-    out = Path(args.out)
-    if out.exists() and not args.overwrite:
-        print(f"error: {out} exists; pass --overwrite to replace it", file=sys.stderr)
-        return 2
-    try:
-        emission, report = calibrate_monitor(open_capture(args.store), reference_albedo=args.reference_albedo, n_pixels=args.pixels)
-    except (StoreError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    out = _refuse_overwrite(args.out, args.overwrite)
+    emission, report = calibrate_monitor(open_capture(args.store), reference_albedo=args.reference_albedo, n_pixels=args.pixels)
     save_emission(emission, out, report)
     print(json.dumps(report, indent=1))
     return 0
@@ -153,16 +140,12 @@ def _calibrate(args) -> int:
 def _fit(args) -> int:
     from .calibration import load_emission
     from .fit import FitConfig, reconstruct
-    from .store import StoreError, open_capture
+    from .store import open_capture
 
-    try:
-        ds = open_capture(args.store)
-        emission = load_emission(args.monitor)
-        cfg = FitConfig() if args.per_pixel_size is None else FitConfig(high_res=(args.per_pixel_size, FitConfig().high_res[1]))
-        res = reconstruct(ds, emission, cfg, out=args.out, overwrite=args.overwrite, progress=not args.quiet)
-    except (StoreError, ValueError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    ds = open_capture(args.store)
+    emission = load_emission(args.monitor)
+    cfg = FitConfig() if args.per_pixel_size is None else FitConfig(high_res=(args.per_pixel_size, FitConfig().high_res[1]))
+    res = reconstruct(ds, emission, cfg, out=args.out, overwrite=args.overwrite, progress=not args.quiet)
     print(f"wrote {args.out} ({res.attrs['timings_s']['total']:.1f} s)")
     return 0
 
@@ -170,26 +153,17 @@ def _fit(args) -> int:
 def _evaluate(args) -> int:
     from . import evaluate
     from .results import open_result
-    from .store import StoreError, open_capture
+    from .store import open_capture
 
-    try:
-        metrics = evaluate.evaluate(open_result(args.result), open_capture(args.truth), relight=not args.no_relight)
-    except (StoreError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    metrics = evaluate.evaluate(open_result(args.result), open_capture(args.truth), relight=not args.no_relight)
     print(json.dumps(metrics, indent=1))
     return 0
 
 
 def _export(args) -> int:
     from .results import export_textures, open_result
-    from .store import StoreError
 
-    try:
-        paths = export_textures(open_result(args.result), args.out, overwrite=args.overwrite)
-    except StoreError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    paths = export_textures(open_result(args.result), args.out, overwrite=args.overwrite)
     print("wrote " + ", ".join(p.name for p in paths) + f" to {args.out}")
     return 0
 
@@ -273,7 +247,11 @@ def main(argv=None) -> int:
     b.add_argument("rest", nargs=argparse.REMAINDER)
     b.set_defaults(func=_bench)
     args = ap.parse_args(argv)
-    return args.func(args)
+    try:
+        return args.func(args)
+    except (ValueError, FileNotFoundError) as exc:  # bad input (StoreError, ImportError_ are ValueErrors): say what, exit 2
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

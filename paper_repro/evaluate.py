@@ -57,15 +57,14 @@ def held_out_error(theta, ds: xr.Dataset, emission) -> float:
     import jax.numpy as jnp
 
     from . import model
-    from .fit import setup_of
-    from .setup import SampleGrid
+    from .fit import sample_points, setup_of
 
     held = np.flatnonzero(ds.held_out.values == 1)
     if len(held) == 0:
         raise ValueError("the capture has no held-out frequencies")
     freqs = np.stack([ds.freq_x.values[held], ds.freq_y.values[held]], -1)
     N = ds.sizes["y"]
-    points = SampleGrid(float(ds.attrs["sample_size_units"]), N).points().reshape(-1, 3)
+    points = sample_points(ds).reshape(-1, 3)
     errs = []
     theta = np.asarray(theta).reshape(N * N, -1)
     sp = ds.spectrum.isel(frequency=held).values  # (F, N, N, 3, 2)
@@ -102,20 +101,18 @@ def relight_psnr(result: xr.Dataset, truth: xr.Dataset, emission) -> dict:
     at ``black_level`` of white) and the room's ambient light; both are added by linearity from
     the capture's display and camera attributes, in the fit's units (``c_E`` = camera units)."""
     from . import render
-    from .fit import setup_of
+    from .fit import sample_points, setup_of
     from .setup import Setup
 
     at = truth.attrs
-    mk = lambda s: Setup(np.array(s["T"]), np.array(s["t"]), np.array(s["E"]), s["aspect"], s["meters_per_unit"], s.get("name", ""))
     setup = setup_of(truth)
-    X, Y = np.meshgrid(truth.x.values, truth.y.values)
-    pts = np.stack([X, Y, np.zeros_like(X)], -1)
+    pts = sample_points(truth)
     maps = {k: result[k].values for k in render.MAP_NAMES}
     black, ambient = at["display"]["black_level"], at["camera"]["ambient"]
     room = ambient * emission.c_E * (maps["a_d"] + 0.05 * maps["a_s"])
     out = {}
     for v, (name, vs) in enumerate(at["views"].items()):
-        view = mk(vs)
+        view = Setup.from_dict(vs)
         glow = render.render_maps(maps, pts, setup, np.ones((9, 16)), emission=emission, view=view)
         vals = []
         for li, light in enumerate(at["lights"]):

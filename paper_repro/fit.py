@@ -63,8 +63,17 @@ class Measurements(NamedTuple):
 
 
 def setup_of(ds: xr.Dataset) -> Setup:
-    s = ds.attrs["setup"]
-    return Setup(np.array(s["T"]), np.array(s["t"]), np.array(s["E"]), s["aspect"], s["meters_per_unit"], s.get("name", "capture"))
+    """The capture geometry of a store."""
+    return Setup.from_dict(ds.attrs["setup"])
+
+
+def sample_points(ds: xr.Dataset) -> np.ndarray:
+    """World positions (N, N, 3) of a store's pixel centres on the sample plane."""
+    from .setup import SampleGrid
+
+    N = ds.sizes["y"]
+    size = float(ds.attrs.get("sample_size_units", abs(float(ds.x[-1] - ds.x[0])) * N / max(N - 1, 1)))
+    return SampleGrid(size, N).points()
 
 
 def saturation_mask(ds: xr.Dataset, freq_index, threshold: float, band: int = 64) -> np.ndarray:
@@ -89,16 +98,11 @@ def saturation_mask(ds: xr.Dataset, freq_index, threshold: float, band: int = 64
 
 def measurements(ds: xr.Dataset, cfg: FitConfig = FitConfig()) -> Measurements:
     """Spectra, saturation mask and geometry of a capture store (held-out frequencies left out)."""
-    from .setup import SampleGrid
-
     use = np.flatnonzero(ds.held_out.values == 0)
     freqs = np.stack([ds.freq_x.values[use], ds.freq_y.values[use]], -1)
     sp = ds.spectrum.isel(frequency=use).values  # (F, N, N, 3, 2)
     Z = (sp[..., 0] + 1j * sp[..., 1]).transpose(1, 2, 0, 3).astype(np.complex64)
-    N = ds.sizes["y"]
-    size = float(ds.attrs.get("sample_size_units", abs(float(ds.x[-1] - ds.x[0])) * N / max(N - 1, 1)))
-    points = SampleGrid(size, N).points()
-    return Measurements(Z, saturation_mask(ds, use, cfg.saturation), points, freqs, setup_of(ds))
+    return Measurements(Z, saturation_mask(ds, use, cfg.saturation), sample_points(ds), freqs, setup_of(ds))
 
 
 def downsample(m: Measurements, width: int) -> Measurements:

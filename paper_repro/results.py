@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .store import SCHEMA_VERSION, StoreError
+from .store import SCHEMA_VERSION, StoreError, header_problems, open_validated
 
 RESULT_VARIABLES = {
     "a_d": ("y", "x", "channel"),
@@ -56,11 +56,7 @@ def result_dataset(maps: dict, x, y, attrs: dict) -> xr.Dataset:
 
 def validate_result(ds: xr.Dataset) -> list[str]:
     """Problems with a result Dataset (empty when valid)."""
-    problems = []
-    if ds.attrs.get("kind") != "result":
-        problems.append(f"attrs['kind'] is {ds.attrs.get('kind')!r}, expected 'result'")
-    if ds.attrs.get("schema_version") != SCHEMA_VERSION:
-        problems.append(f"schema_version is {ds.attrs.get('schema_version')!r}, expected {SCHEMA_VERSION}")
+    problems = header_problems(ds, "result")
     for name, dims in RESULT_VARIABLES.items():
         if name not in ds:
             problems.append(f"missing variable {name!r}")
@@ -78,17 +74,7 @@ def validate_result(ds: xr.Dataset) -> list[str]:
 
 def open_result(path) -> xr.Dataset:
     """Open and validate a result store; :class:`~paper_repro.store.StoreError` says what is wrong."""
-    path = Path(path)
-    if not path.exists():
-        raise StoreError(f"no result store at {path}")
-    try:
-        ds = xr.open_zarr(path, consolidated=False)
-    except Exception as exc:  # noqa: BLE001
-        raise StoreError(f"{path} is not a readable zarr store: {exc}") from exc
-    problems = validate_result(ds)
-    if problems:
-        raise StoreError(f"{path} is not a valid result store: " + "; ".join(problems))
-    return ds
+    return open_validated(path, validate_result, "result")
 
 
 def export_textures(ds: xr.Dataset, out_dir, overwrite: bool = False) -> list[Path]:

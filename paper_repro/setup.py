@@ -66,6 +66,16 @@ class Setup:
         if self.E[2] <= 0:
             raise ValueError(f"camera E = {self.E} must be above the sample plane z = 0")
 
+    def as_dict(self) -> dict:
+        """JSON-compatible description (the ``setup`` attribute of the stores)."""
+        return {"T": self.T.tolist(), "t": self.t.tolist(), "E": self.E.tolist(), "aspect": self.aspect,
+                "meters_per_unit": self.meters_per_unit, "name": self.name}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Setup":
+        """The inverse of :meth:`as_dict`."""
+        return cls(np.array(d["T"]), np.array(d["t"]), np.array(d["E"]), d["aspect"], d["meters_per_unit"], d.get("name", "custom"))
+
     @property
     def half_extent(self) -> tuple[float, float]:
         """Half-width and half-height of the physical screen in screen units: (pi, pi / a)."""

@@ -91,13 +91,19 @@ def write(ds: xr.Dataset, path, overwrite: bool = False) -> Path:
     return Path(path)
 
 
-def validate_capture(ds: xr.Dataset) -> list[str]:
-    """Problems with a capture Dataset (empty when valid)."""
+def header_problems(ds: xr.Dataset, kind: str) -> list[str]:
+    """Problems with a store's ``kind`` and ``schema_version`` attributes."""
     problems = []
-    if ds.attrs.get("kind") != "capture":
-        problems.append(f"attrs['kind'] is {ds.attrs.get('kind')!r}, expected 'capture'")
+    if ds.attrs.get("kind") != kind:
+        problems.append(f"attrs['kind'] is {ds.attrs.get('kind')!r}, expected {kind!r}")
     if ds.attrs.get("schema_version") != SCHEMA_VERSION:
         problems.append(f"schema_version is {ds.attrs.get('schema_version')!r}, expected {SCHEMA_VERSION}")
+    return problems
+
+
+def validate_capture(ds: xr.Dataset) -> list[str]:
+    """Problems with a capture Dataset (empty when valid)."""
+    problems = header_problems(ds, "capture")
     simulated = any(v in ds for v in TRUTH_VARIABLES)
     optional = {"calibration": ("y", "x", "channel")}
     for name, dims in {**CAPTURE_VARIABLES, **(TRUTH_VARIABLES if simulated else {}), **optional}.items():
@@ -127,16 +133,22 @@ def validate_capture(ds: xr.Dataset) -> list[str]:
     return problems
 
 
-def open_capture(path) -> xr.Dataset:
-    """Open and validate a capture store; raises :class:`StoreError` saying what is wrong."""
+def open_validated(path, validate, what: str) -> xr.Dataset:
+    """Open the zarr store ``path`` and check it with ``validate`` (Dataset -> list of problems);
+    raises :class:`StoreError` saying what is wrong (``what``: the kind of store, for messages)."""
     path = Path(path)
     if not path.exists():
-        raise StoreError(f"no store at {path}")
+        raise StoreError(f"no store at {path} (expected a {what} store)")
     try:
         ds = xr.open_zarr(path, consolidated=False)
     except Exception as exc:  # noqa: BLE001 - report any reader failure as an invalid store
         raise StoreError(f"{path} is not a readable zarr store: {exc}") from exc
-    problems = validate_capture(ds)
+    problems = validate(ds)
     if problems:
-        raise StoreError(f"{path} is not a valid capture store: " + "; ".join(problems))
+        raise StoreError(f"{path} is not a valid {what} store: " + "; ".join(problems))
     return ds
+
+
+def open_capture(path) -> xr.Dataset:
+    """Open and validate a capture store; raises :class:`StoreError` saying what is wrong."""
+    return open_validated(path, validate_capture, "capture")

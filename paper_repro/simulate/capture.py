@@ -230,10 +230,6 @@ def _dataset(name, sample, size, seed, setup, disp, camera, quad, photos, views,
     )
 
 
-def _setup_attrs(s: Setup) -> dict:
-    return {"T": s.T.tolist(), "t": s.t.tolist(), "E": s.E.tolist(), "aspect": s.aspect, "meters_per_unit": s.meters_per_unit, "name": s.name}
-
-
 def capture_attrs(name, sample, size, seed, setup, disp, camera, quad, photos, views) -> dict:
     return {
         "schema_version": SCHEMA_VERSION,
@@ -244,12 +240,12 @@ def capture_attrs(name, sample, size, seed, setup, disp, camera, quad, photos, v
         "seed": seed,
         "sample_size_units": samples.SAMPLE_SIZE,
         "units": "photos: camera value in [0, 1] (1 = saturated); x, y: world units (screen half-width = pi); height: world units",
-        "setup": _setup_attrs(setup),
+        "setup": setup.as_dict(),
         "display": dataclasses.asdict(disp),
         "camera": dataclasses.asdict(camera),
         "quadrature": {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(quad).items()},
         "photo_names": photos.names(),
-        "views": {k: _setup_attrs(v) for k, v in views.items()},
+        "views": {k: v.as_dict() for k, v in views.items()},
         "lights": [list(l) for l in LIGHTS],
         "generator": "paper_repro.simulate.capture.simulate",
     }
