@@ -8,9 +8,12 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
 SIZE    ?= 128
-SAMPLES := paper mix pynchon eco crumpled tile bluebook brushed towel
+SAMPLES := paper paper_laptop mix pynchon eco crumpled tile bluebook brushed towel
 
-.PHONY: help install test test-fast figures data bench clean
+# the small workspace of make test's notebooks (paper_repro.notebooks.NBVAL_ENV)
+NBVAL_ENV := PAPER_REPRO_SIZE=32 PAPER_REPRO_DATA=build/nbval/data PAPER_REPRO_RESULTS=build/nbval/results PAPER_REPRO_FIGURES=build/nbval/figures
+
+.PHONY: help install test test-fast figures notebooks data bench clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -23,15 +26,21 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)  ## create .venv and install the package with its test extras
 
-test: $(STAMP)  ## pytest (tests/) and nbval over every notebook
+test: $(STAMP)  ## pytest (tests/), then nbval over every notebook on small data it builds in build/nbval
 	$(BIN)/python -m pytest tests
-	$(BIN)/python -m pytest --nbval --nbval-current-env --nbval-sanitize-with notebooks/sanitize.cfg -p no:cacheprovider notebooks
+	$(NBVAL_ENV) $(BIN)/python -m paper_repro.pipeline
+	$(NBVAL_ENV) $(BIN)/python -m pytest --nbval --nbval-current-env --nbval-sanitize-with notebooks/sanitize.cfg -p no:cacheprovider notebooks
 
 test-fast: $(STAMP)  ## the unit tests only
 	$(BIN)/python -m pytest -x -q tests
 
-figures: $(STAMP)  ## execute every notebook in order, writing figures/ (PNG and PDF)
-	$(BIN)/python -m paper_repro.notebooks
+figures: $(STAMP)  ## simulate, calibrate, fit and render at SIZE (default 128), then run every notebook, writing figures/
+	PAPER_REPRO_SIZE=$(SIZE) $(BIN)/python -m paper_repro.pipeline
+	PAPER_REPRO_SIZE=$(SIZE) $(BIN)/python -m paper_repro.notebooks
+
+notebooks: $(STAMP)  ## refresh the outputs nbval compares (notebooks/*.ipynb, run on the small workspace)
+	$(NBVAL_ENV) $(BIN)/python -m paper_repro.pipeline
+	$(BIN)/python -m paper_repro.notebooks --reference
 
 data: $(STAMP)  ## simulate every sample into data/NAME_$(SIZE).zarr (existing stores are kept)
 	@mkdir -p data
@@ -44,7 +53,8 @@ data: $(STAMP)  ## simulate every sample into data/NAME_$(SIZE).zarr (existing s
 bench: $(STAMP)  ## benchmarks, report in figures/benchmark.json
 	$(BIN)/python -m paper_repro.bench --out figures/benchmark.json
 
-clean:  ## remove generated figures, caches and the virtual environment
+clean:  ## remove generated figures, fits, caches and the virtual environment (data/ is kept)
 	rm -f figures/*.png figures/*.pdf
+	rm -rf figures/notebooks results
 	rm -rf $(VENV) .pytest_cache .hypothesis build *.egg-info
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +

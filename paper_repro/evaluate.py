@@ -94,29 +94,47 @@ def evaluate(result: xr.Dataset, truth: xr.Dataset, relight: bool = True) -> dic
     return out
 
 
-def relight_psnr(result: xr.Dataset, truth: xr.Dataset, emission) -> dict:
-    """PSNR (dB) of the fitted maps rendered under the simulated capture's white disks
-    (:mod:`paper_repro.render`) against its relighting photos, per view and light, and the
-    minimum per view. The photos also hold the panel's black level (the rest of the screen glows
-    at ``black_level`` of white) and the room's ambient light; both are added by linearity from
-    the capture's display and camera attributes, in the fit's units (``c_E`` = camera units)."""
+def relight_renderings(result: xr.Dataset, truth: xr.Dataset, fresnel=True, emission=None) -> np.ndarray:
+    """The fitted maps rendered (:mod:`paper_repro.render`) as the simulated capture's relighting
+    photos see them: under each of its white disks, from each of its views, (view, light, N, N, 3).
+    The photos also hold the panel's black level (the rest of the screen glows at
+    ``black_level`` of white) and the room's ambient light; both are added by linearity from the
+    capture's display and camera attributes, in the fit's units (``c_E`` = camera units).
+    ``fresnel``: as in :func:`paper_repro.render.render_maps` (``"capture"``: Fig. 10's "without
+    Fresnel")."""
     from . import render
+    from .emission import MonitorEmission
     from .fit import sample_points, setup_of
     from .setup import Setup
 
+    emission = MonitorEmission(**result.attrs["emission"]) if emission is None else emission
     at = truth.attrs
     setup = setup_of(truth)
     pts = sample_points(truth)
     maps = {k: result[k].values for k in render.MAP_NAMES}
     black, ambient = at["display"]["black_level"], at["camera"]["ambient"]
     room = ambient * emission.c_E * (maps["a_d"] + 0.05 * maps["a_s"])
-    out = {}
-    for v, (name, vs) in enumerate(at["views"].items()):
+    out = []
+    for vs in at["views"].values():
         view = Setup.from_dict(vs)
-        glow = render.render_maps(maps, pts, setup, np.ones((9, 16)), emission=emission, view=view)
-        vals = []
-        for li, light in enumerate(at["lights"]):
-            rad = render.render_maps(maps, pts, setup, tuple(light), emission=emission, view=view)
-            vals.append(float(render.psnr((1 - black) * rad + black * glow + room, truth.relight.values[v, li])))
+        kw = dict(emission=emission, view=view, fresnel=fresnel)
+        glow = render.render_maps(maps, pts, setup, np.ones((9, 16)), **kw)
+        out.append([(1 - black) * render.render_maps(maps, pts, setup, tuple(light), **kw) + black * glow + room for light in at["lights"]])
+    return np.asarray(out, np.float32)
+
+
+def psnr_table(renderings: np.ndarray, truth: xr.Dataset) -> dict:
+    """PSNR (dB) of :func:`relight_renderings` against the relighting photos, per view and light,
+    and the minimum per view."""
+    from . import render
+
+    out = {}
+    for v, name in enumerate(truth.attrs["views"]):
+        vals = [float(render.psnr(renderings[v, li], truth.relight.values[v, li])) for li in range(renderings.shape[1])]
         out[name] = {"per_light": vals, "min": min(vals)}
     return out
+
+
+def relight_psnr(result: xr.Dataset, truth: xr.Dataset, emission) -> dict:
+    """:func:`psnr_table` of :func:`relight_renderings` (Fresnel at the new geometry)."""
+    return psnr_table(relight_renderings(result, truth, emission=emission), truth)

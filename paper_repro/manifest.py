@@ -61,6 +61,7 @@ def verify(manifest="data_manifest.yaml", data="data", size: int | None = None) 
 
 STANDS_IN_FOR = {
     "paper": "the sheet of white paper of the monitor calibration (App. A)",
+    "paper_laptop": "the same white paper in front of the laptop screen: BLUEBOOK's monitor calibration",
     "mix": "MIX (Sec. 8, Fig. 6-7): paper, cardboard, tape, pencil marks, steep slopes",
     "pynchon": "PYNCHON: worn glossy plastic book cover, scratches and scuffs, heavy-tailed lobes",
     "eco": "ECO: heavy paper jacket with debossed letters, a shiny swirl, very wide specular",

@@ -1,22 +1,29 @@
-"""Run the notebooks in order (``make figures``): each ``notebooks/NN_*.py`` (jupytext percent
-format, the reviewable source) becomes ``NN_*.ipynb``, is executed headless, and is saved with
-its text outputs (images are stripped: they live in ``figures/``, and nbval ignores them).
+"""Run the notebooks in order: each ``notebooks/NN_*.py`` (jupytext percent format, the
+reviewable source) is executed headless and saved with its text outputs (images are stripped:
+they live in the figures directory, and nbval ignores them).
 
-``python -m paper_repro.notebooks [NAME ...]`` runs all notebooks or those whose file names
-contain one of the NAMEs. Figures a notebook made before (``figures/NN_*``) are removed first,
-so nothing is left stale.
+``python -m paper_repro.notebooks [NAME ...]`` (``make figures``) runs all notebooks, or those
+whose file names contain one of the NAMEs, on the workspace of the environment
+(:mod:`paper_repro.pipeline`; 128 x 128 by default), writes their figures to ``figures/`` and the
+executed notebooks to ``figures/notebooks/``. With ``--reference`` (``make notebooks``) the
+executed notebooks become ``notebooks/NN_*.ipynb``, the outputs nbval compares in ``make test``,
+which runs them on the small workspace of :data:`NBVAL_ENV`. Figures a notebook made before
+(``NN_*.png``, ``.pdf``) are removed first, so nothing is left stale.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"
-FIGURES = ROOT / "figures"
+NBVAL_ENV = {"PAPER_REPRO_SIZE": "32", "PAPER_REPRO_DATA": "build/nbval/data", "PAPER_REPRO_RESULTS": "build/nbval/results",
+             "PAPER_REPRO_FIGURES": "build/nbval/figures"}
+"""The small workspace of the nbval references and of ``make test`` (paths relative to the project)."""
 
 
 def sources(names=()) -> list[Path]:
@@ -46,12 +53,15 @@ def strip_images(nb):
     return nb
 
 
-def run(src: Path, timeout: int = 1800) -> Path:
+def run(src: Path, out_dir: Path, timeout: int = 1800) -> Path:
+    """Execute ``src`` in ``notebooks/`` and write it with its text outputs to ``out_dir``."""
     import nbformat
     from nbclient import NotebookClient
 
+    from .figures import figures_dir
+
     prefix = src.name[:3]  # 'NN_'
-    for old in FIGURES.glob(f"{prefix}*"):
+    for old in figures_dir().glob(f"{prefix}*"):
         if old.suffix in (".png", ".pdf"):
             old.unlink()
     nb = build(src)
@@ -60,7 +70,8 @@ def run(src: Path, timeout: int = 1800) -> Path:
         for out in cell.get("outputs", []):
             if out.get("output_type") == "stream" and out.get("name") == "stderr":
                 raise RuntimeError(f"{src.name} wrote to stderr (nbval would fail): {out.get('text', '')[:500]}")
-    dst = src.with_suffix(".ipynb")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    dst = out_dir / src.with_suffix(".ipynb").name
     nbformat.write(strip_images(nb), dst)
     return dst
 
@@ -68,7 +79,12 @@ def run(src: Path, timeout: int = 1800) -> Path:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("names", nargs="*", help="run only notebooks whose names contain these")
+    ap.add_argument("--reference", action="store_true",
+                    help="on the small nbval workspace, writing notebooks/NN_*.ipynb (the outputs make test compares)")
     args = ap.parse_args(argv)
+    if args.reference:
+        os.environ.update({k: str(ROOT / v) if k != "PAPER_REPRO_SIZE" else v for k, v in NBVAL_ENV.items()})
+    out_dir = NOTEBOOKS if args.reference else ROOT / "figures" / "notebooks"
     srcs = sources(args.names)
     if not srcs:
         print("no notebooks matched", file=sys.stderr)
@@ -76,7 +92,7 @@ def main(argv=None) -> int:
     for i, src in enumerate(srcs, 1):
         t0 = time.perf_counter()
         print(f"[{i}/{len(srcs)}] {src.name} ...", flush=True)
-        run(src)
+        run(src, out_dir)
         print(f"[{i}/{len(srcs)}] {src.name} done in {time.perf_counter() - t0:.0f} s", flush=True)
     return 0
 

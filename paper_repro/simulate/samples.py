@@ -10,6 +10,7 @@ Everything is drawn from ``numpy.random.default_rng(seed)``: the same seed gives
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -113,6 +114,12 @@ def paper(n, seed=0):
     maps = _base(n, 0.8, 0.0, 0.3, 1.5)
     maps["a_d"] *= 1 + 0.01 * _noise(rng, n, 0.02)[..., None]
     return Sample("paper", **maps, description="white paper for monitor calibration (App. A)")
+
+
+def paper_laptop(n, seed=0):
+    """The same white paper in front of the laptop screen: BLUEBOOK's monitor calibration (App. A, Fig. 8)."""
+    s = paper(n, seed)
+    return dataclasses.replace(s, name="paper_laptop", setup="laptop", description="white paper for the laptop screen's calibration (App. A, Fig. 8)")
 
 
 def mix(n, seed=0):
@@ -223,7 +230,7 @@ def towel(n, seed=0):
     return Sample("towel", **maps, shadowed=True, description="failure case: towel with self-shadowing (Fig. 11)")
 
 
-GENERATORS = {f.__name__: f for f in (paper, mix, pynchon, eco, crumpled, tile, bluebook, brushed, towel)}
+GENERATORS = {f.__name__: f for f in (paper, paper_laptop, mix, pynchon, eco, crumpled, tile, bluebook, brushed, towel)}
 """Every sample by name."""
 
 

@@ -1,0 +1,193 @@
+"""The data behind the figures, made on demand and cached: simulated captures (Sec. 8's datasets),
+the monitor calibrations (App. A), the fits (Sec. 7), their metrics and their relit renderings
+(Figs. 6-11).
+
+The notebooks ask a :class:`Workspace` for what they draw (``ws.result("mix")``); whatever is
+missing, or older than what it is made from, is made first, so a notebook run on a fresh machine
+builds its own data. ``make figures`` builds everything up front with a progress display
+(``python -m paper_repro.pipeline``); ``make test`` does the same at a small size in ``build/``
+before nbval.
+
+The workspace comes from the environment: ``PAPER_REPRO_SIZE`` (pixels per side, default 128),
+``PAPER_REPRO_DATA`` (captures, default ``data/``), ``PAPER_REPRO_RESULTS`` (calibrations, fits,
+metrics and renderings, default ``results/``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+SAMPLES = ("mix", "pynchon", "eco", "crumpled", "tile", "bluebook")
+"""The paper's six datasets (Sec. 8, Figs. 6-10)."""
+FAILURES = ("brushed", "towel")
+"""The failure cases of Fig. 11."""
+CALIBRATION = {"desktop": "paper", "laptop": "paper_laptop"}
+"""The white-paper capture that calibrates each screen (App. A)."""
+REFERENCE_ALBEDO = 0.8
+"""The simulated white paper's albedo (:func:`paper_repro.simulate.samples.paper`)."""
+FRESNEL_MODES = {"fresnel": True, "capture_fresnel": "capture"}
+"""Renderings kept per dataset: Schlick at the new geometry, and frozen at the capture's (Fig. 10)."""
+
+
+def _mtime(path: Path) -> float:
+    """Modification time of a file or a zarr store (its root ``zarr.json``); 0 when missing."""
+    p = path / "zarr.json" if path.is_dir() else path
+    return p.stat().st_mtime if p.exists() else 0.0
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """Where a figure run keeps its captures and results, and at which size."""
+
+    size: int = 128
+    data: Path = ROOT / "data"
+    results: Path = ROOT / "results"
+    progress: bool = False
+
+    @classmethod
+    def from_env(cls, progress: bool = False) -> Workspace:
+        env = os.environ
+        size = env.get("PAPER_REPRO_SIZE", str(cls.size))
+        if not size.isdigit() or int(size) < 8:
+            raise ValueError(f"PAPER_REPRO_SIZE must be an integer >= 8, got {size!r}")
+        return cls(int(size), Path(env.get("PAPER_REPRO_DATA", cls.data)), Path(env.get("PAPER_REPRO_RESULTS", cls.results)), progress)
+
+    # --- paths -------------------------------------------------------------------------------
+    def capture_path(self, name: str) -> Path:
+        return self.data / f"{name}_{self.size}.zarr"
+
+    def monitor_path(self, screen: str) -> Path:
+        return self.results / f"monitor_{screen}_{self.size}.json"
+
+    def result_path(self, name: str) -> Path:
+        return self.results / f"{name}_{self.size}.zarr"
+
+    def metrics_path(self, name: str) -> Path:
+        return self.results / f"{name}_{self.size}.metrics.json"
+
+    def renders_path(self, name: str) -> Path:
+        return self.results / f"{name}_{self.size}.renders.npz"
+
+    def _say(self, text: str) -> None:
+        if self.progress:
+            print(text, flush=True)
+
+    # --- the stages, each made when missing or stale ------------------------------------------
+    def capture(self, name: str):
+        """The simulated capture store of sample ``name`` (Sec. 4, 8)."""
+        from .simulate.capture import simulate
+        from .store import open_capture
+
+        path = self.capture_path(name)
+        if not path.exists():
+            self._say(f"simulating {name} at {self.size}x{self.size} -> {path}")
+            path.parent.mkdir(parents=True, exist_ok=True)
+            simulate(name, self.size, progress=self.progress, out=path)
+        return open_capture(path)
+
+    def screen(self, name: str) -> str:
+        """``"desktop"`` or ``"laptop"``: the screen sample ``name`` is captured with."""
+        from .simulate import samples
+
+        return samples.make(name, 8).setup
+
+    def monitor(self, screen: str = "desktop"):
+        """The calibrated emission of ``screen`` (App. A), from its white-paper capture."""
+        from .calibration import calibrate_monitor, load_emission, save_emission
+
+        name = CALIBRATION[screen]
+        path = self.monitor_path(screen)
+        ds = self.capture(name)
+        if _mtime(path) < _mtime(self.capture_path(name)):
+            self._say(f"calibrating the {screen} monitor from {name}")
+            path.parent.mkdir(parents=True, exist_ok=True)
+            emission, report = calibrate_monitor(ds, reference_albedo=REFERENCE_ALBEDO)
+            save_emission(emission, path, report)
+        return load_emission(path)
+
+    def result(self, name: str):
+        """The fitted maps of sample ``name`` (Sec. 7), refitted when the capture, the
+        calibration or the fit's settings changed."""
+        from .fit import FitConfig, reconstruct
+        from .results import open_result
+
+        ds = self.capture(name)
+        screen = self.screen(name)
+        emission = self.monitor(screen)
+        path = self.result_path(name)
+        settings = json.loads(json.dumps(FitConfig().as_dict(), default=str))
+        stale = _mtime(path) < max(_mtime(self.capture_path(name)), _mtime(self.monitor_path(screen)))
+        if not stale and open_result(path).attrs.get("settings") != settings:
+            stale = True
+        if stale:
+            self._say(f"fitting {name}")
+            path.parent.mkdir(parents=True, exist_ok=True)
+            reconstruct(ds, emission, out=path, overwrite=True, progress=self.progress)
+        return open_result(path)
+
+    def metrics(self, name: str) -> dict:
+        """:func:`paper_repro.evaluate.evaluate` of the fit against the truth (cached JSON)."""
+        from . import evaluate
+
+        res = self.result(name)
+        path = self.metrics_path(name)
+        if _mtime(path) < _mtime(self.result_path(name)):
+            self._say(f"evaluating {name}")
+            truth = self.capture(name)
+            out = evaluate.evaluate(res, truth, relight=False)
+            out["relight_psnr_db"] = evaluate.psnr_table(self.renders(name)["fresnel"], truth)
+            path.write_text(json.dumps(out, indent=1))
+        return json.loads(path.read_text())
+
+    def renders(self, name: str) -> dict:
+        """Relit renderings of the fit as the simulated relighting photos see them, (view, light,
+        N, N, 3), under each of :data:`FRESNEL_MODES` (cached ``.npz``)."""
+        from . import evaluate
+
+        res = self.result(name)
+        path = self.renders_path(name)
+        if _mtime(path) < _mtime(self.result_path(name)):
+            self._say(f"rendering {name} under the relighting disks")
+            truth = self.capture(name)
+            arrays = {key: evaluate.relight_renderings(res, truth, fresnel=mode) for key, mode in FRESNEL_MODES.items()}
+            tmp = path.with_suffix(".tmp.npz")
+            np.savez_compressed(tmp, **arrays)
+            tmp.rename(path)
+        with np.load(path) as f:
+            return {k: f[k] for k in f.files}
+
+    def prepare(self, names=SAMPLES + FAILURES) -> dict:
+        """Make everything the notebooks use; returns the seconds each sample took."""
+        times = {}
+        for i, name in enumerate(names, 1):
+            self._say(f"[{i}/{len(names)}] {name}")
+            t = time.perf_counter()
+            self.metrics(name)
+            times[name] = time.perf_counter() - t
+        return times
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="Make the captures, calibrations, fits, metrics and renderings the notebooks draw.")
+    ap.add_argument("names", nargs="*", help="samples (default: the six datasets and the two failure cases)")
+    args = ap.parse_args(argv)
+    ws = Workspace.from_env(progress=True)
+    t = time.perf_counter()
+    times = ws.prepare(tuple(args.names) or SAMPLES + FAILURES)
+    print(f"data for the figures ready at {ws.size}x{ws.size} in {time.perf_counter() - t:.0f} s: "
+          + ", ".join(f"{k} {v:.0f} s" for k, v in times.items()), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

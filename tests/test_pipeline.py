@@ -1,0 +1,47 @@
+"""The figures' workspace (paper_repro.pipeline): made on demand, cached, remade when stale."""
+
+import os
+
+import numpy as np
+import pytest
+
+from paper_repro import pipeline
+from paper_repro.pipeline import Workspace
+
+
+def test_workspace_from_env(monkeypatch, tmp_path):
+    monkeypatch.setenv("PAPER_REPRO_SIZE", "24")
+    monkeypatch.setenv("PAPER_REPRO_DATA", str(tmp_path / "d"))
+    monkeypatch.setenv("PAPER_REPRO_RESULTS", str(tmp_path / "r"))
+    ws = Workspace.from_env()
+    assert ws.size == 24 and ws.capture_path("mix") == tmp_path / "d" / "mix_24.zarr"
+    assert ws.result_path("mix") == tmp_path / "r" / "mix_24.zarr"
+    for bad in ("big", "4", "-3"):
+        monkeypatch.setenv("PAPER_REPRO_SIZE", bad)
+        with pytest.raises(ValueError, match="PAPER_REPRO_SIZE"):
+            Workspace.from_env()
+
+
+def test_screens_of_the_samples():
+    ws = Workspace()
+    assert ws.screen("bluebook") == "laptop" and ws.screen("mix") == "desktop"
+    assert set(pipeline.CALIBRATION) == {"desktop", "laptop"}
+
+
+def test_made_once_and_remade_when_stale(tmp_path):
+    ws = Workspace(16, tmp_path / "data", tmp_path / "results")
+    metrics = ws.metrics("pynchon")
+    assert metrics["normal_median_deg"] < 5 and set(metrics["relight_psnr_db"]) == {"capture", "rotated90", "rotated180", "grazing"}
+    r = ws.renders("pynchon")
+    truth = ws.capture("pynchon")
+    assert r["fresnel"].shape == truth.relight.shape and r["capture_fresnel"].shape == truth.relight.shape
+    assert all(np.isfinite(v).all() and (v >= 0).all() for v in r.values())
+    # at the capture view, Schlick frozen at n . omega_o differs from the half-vector one only a little
+    assert np.median(np.abs(r["capture_fresnel"][0] / r["fresnel"][0] - 1)) < 0.05
+    made = {p: p.stat().st_mtime_ns for p in (ws.result_path("pynchon") / "zarr.json", ws.metrics_path("pynchon"), ws.renders_path("pynchon"))}
+    ws.metrics("pynchon")
+    assert {p: p.stat().st_mtime_ns for p in made} == made, "nothing is remade when nothing changed"
+    later = max(made.values()) + 10**9
+    os.utime(ws.monitor_path("desktop"), ns=(later, later))  # a newer calibration: the fit is stale
+    ws.metrics("pynchon")
+    assert all(p.stat().st_mtime_ns > made[p] for p in made)
