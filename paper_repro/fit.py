@@ -170,7 +170,10 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     """The independent per-pixel stage on the rows ``rows`` (a slice; all by default):
     theta (rows*w, 10) -> theta. Pixels that the LM leaves with more than
     ``cfg.refit_fraction`` of their data unexplained get a normal search
-    (:func:`paper_repro.lm.search_normals`) and the LM iterations again, and keep whichever is better."""
+    (:func:`paper_repro.lm.search_normals`), the same refined for a near-mirror lobe
+    (:func:`paper_repro.lm.refine_normals`) and a search of the lobe's shape
+    (:func:`paper_repro.lm.search_lobe`), each followed by twice the LM iterations, and keep
+    whichever of the four ends lowest."""
     rows = slice(0, m.Z.shape[0]) if rows is None else rows
     part = Measurements(m.Z[rows], m.mask[rows], m.points[rows], m.frequencies, m.setup)
     pre = _pre(part, emission)
@@ -188,10 +191,13 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         part_idx = bad[i : i + block]
         idx = np.pad(part_idx, (0, block - len(part_idx)), mode="edge")
         sub_pre, sub_data = pre._replace(pixels=_take(pre.pixels, idx)), _take(data, idx)
-        cand = lm.search_normals(jnp.asarray(th[idx]), sub_data, sub_pre, pri, centre=start[idx, 8:10])
-        cand, c_new = lm.lm_pixels(cand, sub_data, sub_pre, pri, 2 * iterations)
-        keep = np.asarray(c_new < cost[idx])[: len(part_idx)]
-        th[part_idx[keep]] = np.asarray(cand)[: len(part_idx)][keep]
+        best, c_best = jnp.asarray(th[idx]), cost[idx]
+        wide = lambda t: lm.search_normals(t, sub_data, sub_pre, pri, centre=start[idx, 8:10])
+        for search in (wide, lambda t: lm.refine_normals(wide(t), sub_data, sub_pre, pri), lambda t: lm.search_lobe(t, sub_data, sub_pre, pri)):
+            cand, c_new = lm.lm_pixels(search(jnp.asarray(th[idx])), sub_data, sub_pre, pri, 2 * iterations)
+            better = c_new < c_best
+            best, c_best = jnp.where(better[:, None], cand, best), jnp.where(better, c_new, c_best)
+        th[part_idx] = np.asarray(best)[: len(part_idx)]
     return th
 
 
@@ -218,11 +224,15 @@ def maps(theta, m: Measurements) -> dict:
 def stage_plan(N: int, cfg: FitConfig) -> tuple[list, tuple]:
     """The coupled stages (width, iterations) that fit a capture of N x N pixels, and the
     per-pixel stage's (width, iterations): widths must divide N; the per-pixel stage runs at
-    min(512, N) (Sec. 7.1)."""
+    min(512, N) (Sec. 7.1). A capture too small for any coupled stage below that (N <= 32) gets
+    the first stage's regularized solve at its own width, so that no fit starts per pixel from
+    App. D's guess alone."""
     hi = min(cfg.high_res[0], N)
     if N % hi:
         raise ValueError(f"the data resolution {N} is not a multiple of the per-pixel stage's {hi}")
     coupled = [(w, it) for w, it in cfg.stages if w < hi and hi % w == 0]
+    if not coupled and cfg.stages:
+        coupled = [(hi, cfg.stages[0][1])]
     return coupled, (hi, cfg.high_res[1])
 
 
@@ -291,6 +301,8 @@ def reconstruct(ds: xr.Dataset, emission: MonitorEmission, cfg: FitConfig = FitC
         t = time.perf_counter()
         if prev is None:
             theta_hi = initial_theta(m_hi.Z.reshape(hi * hi, *m_hi.Z.shape[2:]), _pre(m_hi, emission), cfg.initial)
+        elif prev.Z.shape[0] == hi:
+            theta_hi = np.asarray(theta)
         else:
             theta_hi = np.asarray(upsample_theta(prev, theta, m_hi, cfg))
         timings["upsample_to_per_pixel"] = time.perf_counter() - t

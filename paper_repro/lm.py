@@ -132,15 +132,33 @@ def _damped(H, lam):
     return H + (lam[..., None] * d)[..., None] * jnp.eye(H.shape[-1], dtype=H.dtype)
 
 
-@partial(jax.jit, static_argnames=("iterations",))
-def lm_pixels(theta, data: Data, pre: model.Precomputed, pri: Priors, iterations: int, lam0: float = 1e-2):
+def _freeze(g, H, frozen: tuple):
+    """The normal equations with the unknowns ``frozen`` (indices into theta's last axis) held:
+    their rows and columns of H replaced by the identity's and their gradient zeroed, so the step
+    leaves them alone and solves exactly for the others."""
+    if not frozen:
+        return g, H
+    free = jnp.ones(H.shape[-1], H.dtype).at[jnp.asarray(frozen)].set(0.0)
+    H = H * free[:, None] * free[None, :] + jnp.diag(1.0 - free)
+    return g * free, H
+
+
+@partial(jax.jit, static_argnames=("iterations", "frozen"))
+def lm_pixels(theta, data: Data, pre: model.Precomputed, pri: Priors, iterations: int, lam0: float = 1e-2, frozen: tuple = ()):
     """``iterations`` independent LM steps at every pixel (no spatial priors): the high-resolution
     stage of Sec. 7.1. A step is kept where it lowers the pixel's cost (then lambda / 3), else
-    lambda x 4. Returns (theta, final per-pixel cost)."""
+    lambda x 4. Returns (theta, final per-pixel cost).
+
+    ``frozen``: indices of unknowns held at their starting values (a tuple, e.g.
+    ``(model.LOG_GAMMA_M1,)`` at the lower bound for a single specular lobe, Fig. 4)."""
+    frozen = tuple(sorted({int(i) for i in frozen}))
+    if any(not 0 <= i < model.N_UNKNOWNS for i in frozen):
+        raise ValueError(f"frozen indices must lie in [0, {model.N_UNKNOWNS}), got {frozen}")
 
     def body(_, state):
         theta, lam = state
         cost, g, H = normal_equations(theta, data, pre, pri)
+        g, H = _freeze(g, H, frozen)
         delta = -jnp.linalg.solve(_damped(H, lam), g[..., None])[..., 0]
         cand = project(theta + limit_step(delta))
         better = pixel_costs(cand, data, pre, pri) < cost
@@ -259,3 +277,38 @@ def data_fraction(theta, data: Data, pre: model.Precomputed):
     """Fraction of each pixel's weighted data energy the fit leaves unexplained (P,)."""
     r = model._spectrum(theta, pre) - data.Z
     return jnp.sum(data.w * jnp.abs(r) ** 2, axis=(1, 2)) / jnp.maximum(jnp.sum(data.w * jnp.abs(data.Z) ** 2, axis=(1, 2)), 1e-30)
+
+
+
+def refine_normals(theta, data: Data, pre: model.Precomputed, pri: Priors, levels=((0.05, 0.015, 20.0), (0.01, 0.004, 1e9))):
+    """Coarse-to-fine continuation of :func:`search_normals` for near-mirror lobes: for each
+    ``(radius, sigma, max_frequency)`` of ``levels``, a grid search around the previous level's
+    normal with a narrower lobe against more frequencies (the defaults take the wide search's
+    grid spacing 0.05 down to 0.002 in the tangent normal, finer than a sigma = 0.004 lobe,
+    CRUMPLED's tape, needs)."""
+    for radius, sigma, f_max in levels:
+        theta = search_normals(theta, data, pre, pri, radius=radius, sigma=sigma, max_frequency=f_max)
+    return theta
+
+
+@jax.jit
+def search_lobe(theta, data: Data, pre: model.Precomputed, pri: Priors, sigma_factors=(0.25, 0.5, 1.0, 2.0, 4.0),
+                log_gamma_m1=(-3.0, -1.0, 0.4, 1.0)):
+    r"""Grid search of the lobe's shape: :math:`\sigma` scaled by each of ``sigma_factors`` times
+    each kurtosis :math:`\log(\gamma - 1)` of ``log_gamma_m1``, the normal kept and the albedos
+    solved exactly for every candidate (:func:`best_albedos`); returns the best candidate, or
+    ``theta`` where none is better.
+
+    Used, like :func:`search_normals`, where the LM ends far from the data: the coupled stages'
+    smoothness prior hands a pixel whose lobe differs from its neighbours' (a scuff on glossy
+    plastic) their sigma and kurtosis, and from there the steps find the near-degenerate trade of
+    a narrower lobe for more diffuse albedo instead of the wider lobe (measured on PYNCHON's
+    scuffs: cost 9e6 -> 4e4 after the search and four LM steps, the truth's own cost)."""
+    best, cost = theta, pixel_costs(theta, data, pre, pri)
+    for f in sigma_factors:
+        for g in log_gamma_m1:
+            q = theta[:, 6:10].at[:, 0].add(jnp.log(f)).at[:, 1].set(g)
+            cand, c = best_albedos(q, data, pre, pri)
+            better = c < cost
+            best, cost = jnp.where(better[:, None], cand.astype(best.dtype), best), jnp.where(better, c, cost)
+    return best

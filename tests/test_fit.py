@@ -109,6 +109,50 @@ def test_levenberg_marquardt_recovers_model_data(synthetic):
     assert np.median(np.abs(np.log(sigma / t_sigma))) < 0.05
 
 
+def _model_pixels(theta, P_rng_seed=2):
+    rng = np.random.default_rng(P_rng_seed)
+    P = len(theta)
+    pts = np.c_[rng.uniform(-0.4, 0.4, (P, 2)), np.zeros(P)]
+    pre = model.precompute(desktop(), pts, MonitorEmission(0.7), dtype=jnp.float32)
+    Z = np.asarray(model.spectrum(jnp.asarray(theta, jnp.float32), pre))
+    return pre, lm.make_data(Z, scale=lm.white_dc(pre)), lm.Priors.of()
+
+
+def test_refined_normal_search_finds_a_near_mirror():
+    """A sigma = 0.004 lobe (CRUMPLED's tape) 0.03 away from the start in the tangent normal: the
+    wide search alone leaves the normal on its 0.05 grid; refining it comes within 0.002, and the
+    LM then explains the data."""
+    rng = np.random.default_rng(5)
+    P = 32
+    n_true = rng.normal(0, 0.04, (P, 2))
+    theta = model.pack(np.full((P, 3), 0.5), np.full((P, 3), 1.0), 0.004, 1.1, n_true).astype(np.float32)
+    pre, data, pri = _model_pixels(theta)
+    start = jnp.asarray(theta).at[:, 8:10].add(jnp.asarray(rng.choice([-0.03, 0.03], (P, 2)), jnp.float32)).at[:, 6].set(np.float32(np.log(0.06)))
+    wide = lm.search_normals(start, data, pre, pri)
+    fine = lm.refine_normals(wide, data, pre, pri)
+    err = lambda t: np.max(np.abs(np.asarray(t)[:, 8:10] - n_true), -1)
+    assert np.median(err(fine)) <= 0.002 < np.median(err(wide))
+    th, _ = lm.lm_pixels(fine, data, pre, pri, 8)
+    assert np.median(np.asarray(lm.data_fraction(th, data, pre))) < 1e-3
+
+
+def test_lobe_search_escapes_the_narrow_lobe_trade():
+    """PYNCHON's scuffs: a wide, heavy-tailed lobe (sigma 0.04, gamma 2.5) started from its
+    neighbours' narrow single lobe. The LM alone stays in the narrow-lobe-plus-diffuse minimum;
+    after the lobe search it recovers sigma and the diffuse albedo."""
+    P = 32
+    rng = np.random.default_rng(6)
+    theta = model.pack(np.full((P, 3), 0.6), np.full((P, 3), 0.8), 0.04, 2.5, rng.normal(0, 0.02, (P, 2))).astype(np.float32)
+    pre, data, pri = _model_pixels(theta)
+    start = jnp.asarray(theta).at[:, 6].set(np.float32(np.log(0.013))).at[:, 7].set(np.float32(-3.8))
+    start, _ = lm.best_albedos(start[:, 6:], data, pre, pri)
+    alone, c_alone = lm.lm_pixels(start, data, pre, pri, 4)
+    found, c_found = lm.lm_pixels(lm.search_lobe(start, data, pre, pri), data, pre, pri, 4)
+    assert np.median(np.asarray(c_found)) < 0.1 * np.median(np.asarray(c_alone))
+    assert np.median(np.abs(np.asarray(found)[:, 6] - np.log(0.04))) < 0.1
+    assert np.median(evaluate.relative_errors(np.asarray(found)[:, :3], theta[:, :3])) < 0.05
+
+
 @pytest.fixture(scope="module")
 def captures(tmp_path_factory):
     from paper_repro.simulate.capture import simulate
