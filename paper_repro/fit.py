@@ -172,8 +172,8 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     ``cfg.refit_fraction`` of their data unexplained get a normal search
     (:func:`paper_repro.lm.search_normals`), the same refined for a near-mirror lobe
     (:func:`paper_repro.lm.refine_normals`) and a search of the lobe's shape
-    (:func:`paper_repro.lm.search_lobe`), each followed by twice the LM iterations, and keep
-    whichever of the four ends lowest."""
+    (:func:`paper_repro.lm.search_lobe`), each followed by the LM iterations; the best of the
+    three gets the LM iterations once more and replaces the pixel's fit if it ends lower."""
     rows = slice(0, m.Z.shape[0]) if rows is None else rows
     part = Measurements(m.Z[rows], m.mask[rows], m.points[rows], m.frequencies, m.setup)
     pre = _pre(part, emission)
@@ -191,13 +191,16 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         part_idx = bad[i : i + block]
         idx = np.pad(part_idx, (0, block - len(part_idx)), mode="edge")
         sub_pre, sub_data = pre._replace(pixels=_take(pre.pixels, idx)), _take(data, idx)
-        best, c_best = jnp.asarray(th[idx]), cost[idx]
-        wide = lambda t: lm.search_normals(t, sub_data, sub_pre, pri, centre=start[idx, 8:10])
-        for search in (wide, lambda t: lm.refine_normals(wide(t), sub_data, sub_pre, pri), lambda t: lm.search_lobe(t, sub_data, sub_pre, pri)):
-            cand, c_new = lm.lm_pixels(search(jnp.asarray(th[idx])), sub_data, sub_pre, pri, 2 * iterations)
-            better = c_new < c_best
-            best, c_best = jnp.where(better[:, None], cand, best), jnp.where(better, c_new, c_best)
-        th[part_idx] = np.asarray(best)[: len(part_idx)]
+        t0 = jnp.asarray(th[idx])
+        wide = lm.search_normals(t0, sub_data, sub_pre, pri, centre=start[idx, 8:10])
+        best, c_best = None, None
+        for cand in (wide, lm.refine_normals(wide, sub_data, sub_pre, pri), lm.search_lobe(t0, sub_data, sub_pre, pri)):
+            cand, c_new = lm.lm_pixels(cand, sub_data, sub_pre, pri, iterations)
+            better = c_new < c_best if best is not None else jnp.ones(len(idx), bool)
+            best, c_best = (cand, c_new) if best is None else (jnp.where(better[:, None], cand, best), jnp.where(better, c_new, c_best))
+        best, c_best = lm.lm_pixels(best, sub_data, sub_pre, pri, iterations)  # the winner goes on
+        keep = np.asarray(c_best < cost[idx])[: len(part_idx)]
+        th[part_idx[keep]] = np.asarray(best)[: len(part_idx)][keep]
     return th
 
 
