@@ -31,6 +31,33 @@ datasets:
     - 0.0
     - 0.0
     mean_sigma: 0.3
+- id: paper_laptop_128
+  stands_in_for: 'the same white paper in front of the laptop screen: BLUEBOOK''s monitor calibration'
+  sample: paper_laptop
+  size: 128
+  seed: 0
+  generator: paper_repro.simulate.capture.simulate (default Quadrature, Camera)
+  store: paper_laptop_128.zarr
+  make: make data SIZE=128
+  cli: paper-repro simulate paper_laptop --size 128 --seed 0 --out data/paper_laptop_128.zarr
+  summary:
+    mean_dc:
+    - 0.010156
+    - 0.010156
+    - 0.010146
+    mean_window_photo:
+    - 0.011412
+    - 0.01141
+    - 0.011401
+    mean_a_d:
+    - 0.800116
+    - 0.800116
+    - 0.800116
+    mean_a_s:
+    - 0.0
+    - 0.0
+    - 0.0
+    mean_sigma: 0.3
 - id: mix_128
   stands_in_for: 'MIX (Sec. 8, Fig. 6-7): paper, cardboard, tape, pencil marks, steep slopes'
   sample: mix
