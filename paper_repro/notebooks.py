@@ -39,6 +39,8 @@ def build(src: Path):
     nb = jupytext.read(src)
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     nb.metadata.pop("jupytext", None)
+    for i, cell in enumerate(nb.cells):
+        cell["id"] = f"cell-{i:02d}"  # stable ids: a rerun changes only what the notebook printed
     return nb
 
 
@@ -65,7 +67,8 @@ def run(src: Path, out_dir: Path, timeout: int = 1800) -> Path:
         if old.suffix in (".png", ".pdf"):
             old.unlink()
     nb = build(src)
-    NotebookClient(nb, timeout=timeout, kernel_name="python3", resources={"metadata": {"path": str(NOTEBOOKS)}}).execute()
+    NotebookClient(nb, timeout=timeout, kernel_name="python3", resources={"metadata": {"path": str(NOTEBOOKS)}},
+                   extra_arguments=["--IPKernelApp.log_level=ERROR"]).execute()  # no start-up chatter
     for cell in nb.cells:
         for out in cell.get("outputs", []):
             if out.get("output_type") == "stream" and out.get("name") == "stderr":
