@@ -45,8 +45,10 @@ def build(src: Path):
 
 
 def strip_images(nb):
-    """Drop image data from outputs (kept as figures/ files), keep the text that nbval compares."""
+    """Drop image data from outputs (kept as figures/ files) and the execution timestamps, keep the
+    text that nbval compares: a rerun changes only what the notebook printed."""
     for cell in nb.cells:
+        cell.get("metadata", {}).pop("execution", None)
         for out in cell.get("outputs", []):
             data = out.get("data")
             if data:
