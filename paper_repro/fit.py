@@ -193,11 +193,10 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         sub_pre, sub_data = pre._replace(pixels=_take(pre.pixels, idx)), _take(data, idx)
         t0 = jnp.asarray(th[idx])
         wide = lm.search_normals(t0, sub_data, sub_pre, pri, centre=start[idx, 8:10])
-        best, c_best = None, None
-        for cand in (wide, lm.refine_normals(wide, sub_data, sub_pre, pri), lm.search_lobe(t0, sub_data, sub_pre, pri)):
-            cand, c_new = lm.lm_pixels(cand, sub_data, sub_pre, pri, iterations)
-            better = c_new < c_best if best is not None else jnp.ones(len(idx), bool)
-            best, c_best = (cand, c_new) if best is None else (jnp.where(better[:, None], cand, best), jnp.where(better, c_new, c_best))
+        runs = [lm.lm_pixels(c, sub_data, sub_pre, pri, iterations)
+                for c in (wide, lm.refine_normals(wide, sub_data, sub_pre, pri), lm.search_lobe(t0, sub_data, sub_pre, pri))]
+        pick = jnp.argmin(jnp.nan_to_num(jnp.stack([c for _, c in runs]), nan=jnp.inf), 0)  # per pixel, the first of the lowest
+        best = jnp.stack([t for t, _ in runs])[pick, jnp.arange(len(idx))]
         best, c_best = lm.lm_pixels(best, sub_data, sub_pre, pri, iterations)  # the winner goes on
         keep = np.asarray(c_best < cost[idx])[: len(part_idx)]
         th[part_idx[keep]] = np.asarray(best)[: len(part_idx)][keep]

@@ -127,9 +127,7 @@ class Workspace:
         path = self.result_path(name)
         settings = json.loads(json.dumps(FitConfig().as_dict(), default=str))
         stale = _mtime(path) < max(_mtime(self.capture_path(name)), _mtime(self.monitor_path(screen)))
-        if not stale and open_result(path).attrs.get("settings") != settings:
-            stale = True
-        if stale:
+        if stale or open_result(path).attrs.get("settings") != settings:
             self._say(f"fitting {name}")
             path.parent.mkdir(parents=True, exist_ok=True)
             reconstruct(ds, emission, out=path, overwrite=True, progress=self.progress)

@@ -7,8 +7,6 @@ import numpy as np
 import pytest
 
 from paper_repro import calibration, evaluate, fit, initial, lm, model, priors, results, store
-from paper_repro.emission import MonitorEmission
-from paper_repro.setup import desktop
 
 SMALL = fit.FitConfig(stages=((8, 12), (16, 3)), high_res=(32, 4))
 """The paper's scheme scaled down to a 32 x 32 capture (coupled 8 and 16, per pixel at 32)."""
@@ -57,16 +55,15 @@ def test_albedo_weights_relax_at_edges():
 
 
 @pytest.fixture(scope="module")
-def synthetic():
+def synthetic(model_spectra):
     """Model-generated spectra (the analytic model itself, no gap) for 64 pixels with known theta."""
     rng = np.random.default_rng(1)
     P = 64
     pts = np.c_[rng.uniform(-0.5, 0.5, (P, 2)), np.zeros(P)]
-    pre = model.precompute(desktop(), pts, MonitorEmission(0.7), dtype=jnp.float32)
     n_xy = rng.normal(0, 0.05, (P, 2))
     theta = model.pack(rng.uniform(0.1, 0.8, (P, 3)), rng.uniform(0.2, 0.9, (P, 3)), np.exp(rng.uniform(np.log(0.01), np.log(0.15), P)),
                        rng.uniform(1.05, 2.5, P), n_xy).astype(np.float32)
-    Z = np.asarray(model.spectrum(jnp.asarray(theta), pre))
+    pre, Z = model_spectra(pts, theta)
     Z = Z + (rng.normal(0, 2e-5, Z.shape) + 1j * rng.normal(0, 2e-5, Z.shape))
     return pre, theta, Z
 
@@ -109,16 +106,14 @@ def test_levenberg_marquardt_recovers_model_data(synthetic):
     assert np.median(np.abs(np.log(sigma / t_sigma))) < 0.05
 
 
-def _model_pixels(theta, P_rng_seed=2):
-    rng = np.random.default_rng(P_rng_seed)
+def _model_pixels(model_spectra, theta, seed=2):
+    rng = np.random.default_rng(seed)
     P = len(theta)
-    pts = np.c_[rng.uniform(-0.4, 0.4, (P, 2)), np.zeros(P)]
-    pre = model.precompute(desktop(), pts, MonitorEmission(0.7), dtype=jnp.float32)
-    Z = np.asarray(model.spectrum(jnp.asarray(theta, jnp.float32), pre))
+    pre, Z = model_spectra(np.c_[rng.uniform(-0.4, 0.4, (P, 2)), np.zeros(P)], theta)
     return pre, lm.make_data(Z, scale=lm.white_dc(pre)), lm.Priors.of()
 
 
-def test_refined_normal_search_finds_a_near_mirror():
+def test_refined_normal_search_finds_a_near_mirror(model_spectra):
     """A sigma = 0.004 lobe (CRUMPLED's tape) 0.03 away from the start in the tangent normal: the
     wide search alone leaves the normal on its 0.05 grid; refining it comes within 0.002, and the
     LM then explains the data."""
@@ -126,7 +121,7 @@ def test_refined_normal_search_finds_a_near_mirror():
     P = 32
     n_true = rng.normal(0, 0.04, (P, 2))
     theta = model.pack(np.full((P, 3), 0.5), np.full((P, 3), 1.0), 0.004, 1.1, n_true).astype(np.float32)
-    pre, data, pri = _model_pixels(theta)
+    pre, data, pri = _model_pixels(model_spectra, theta)
     start = jnp.asarray(theta).at[:, 8:10].add(jnp.asarray(rng.choice([-0.03, 0.03], (P, 2)), jnp.float32)).at[:, 6].set(np.float32(np.log(0.06)))
     wide = lm.search_normals(start, data, pre, pri)
     fine = lm.refine_normals(wide, data, pre, pri)
@@ -136,14 +131,14 @@ def test_refined_normal_search_finds_a_near_mirror():
     assert np.median(np.asarray(lm.data_fraction(th, data, pre))) < 1e-3
 
 
-def test_lobe_search_escapes_the_narrow_lobe_trade():
+def test_lobe_search_escapes_the_narrow_lobe_trade(model_spectra):
     """PYNCHON's scuffs: a wide, heavy-tailed lobe (sigma 0.04, gamma 2.5) started from its
     neighbours' narrow single lobe. The LM alone stays in the narrow-lobe-plus-diffuse minimum;
     after the lobe search it recovers sigma and the diffuse albedo."""
     P = 32
     rng = np.random.default_rng(6)
     theta = model.pack(np.full((P, 3), 0.6), np.full((P, 3), 0.8), 0.04, 2.5, rng.normal(0, 0.02, (P, 2))).astype(np.float32)
-    pre, data, pri = _model_pixels(theta)
+    pre, data, pri = _model_pixels(model_spectra, theta)
     start = jnp.asarray(theta).at[:, 6].set(np.float32(np.log(0.013))).at[:, 7].set(np.float32(-3.8))
     start, _ = lm.best_albedos(start[:, 6:], data, pre, pri)
     alone, c_alone = lm.lm_pixels(start, data, pre, pri, 4)

@@ -5,19 +5,16 @@ import numpy as np
 import pytest
 
 from paper_repro import lm, model
-from paper_repro.emission import MonitorEmission
-from paper_repro.setup import desktop
 
 
 @pytest.fixture(scope="module")
-def problem():
+def problem(model_spectra):
     rng = np.random.default_rng(3)
     P = 16
     pts = np.c_[rng.uniform(-0.4, 0.4, (P, 2)), np.zeros(P)]
-    pre = model.precompute(desktop(), pts, MonitorEmission(0.7), dtype=jnp.float32)
     theta = model.pack(rng.uniform(0.2, 0.7, (P, 3)), rng.uniform(0.3, 0.8, (P, 3)), np.exp(rng.uniform(np.log(0.02), np.log(0.1), P)),
                        2.5, rng.normal(0, 0.03, (P, 2))).astype(np.float32)
-    Z = np.asarray(model.spectrum(jnp.asarray(theta), pre))
+    pre, Z = model_spectra(pts, theta)
     start = theta.copy()
     start[:, model.A_D] *= 0.8
     start[:, model.LOG_SIGMA] += 0.2
