@@ -174,18 +174,36 @@ def test_streamed_store_equals_the_in_memory_capture(small_capture, tmp_path):
         capture.simulate("mix", 12, seed=2, progress=False, out=path)
 
 
-def test_band_limited_rectified_patterns():
-    """The truncated Fourier series of max(0, sin(theta + k pi/2)) approaches the exact phases
-    (error ~ 1/(pi N) at the kinks) and is exact where ``harmonics`` equals ``n_max``."""
-    th = jnp.linspace(-7.0, 7.0, 2001)
-    exact = render._rectified(th)
-    errs = [float(jnp.abs(render._rectified(th, jnp.full(th.shape, n), n + 1) - exact).max()) for n in (4, 16, 64)]
-    assert errs[0] > errs[1] > errs[2] and errs[2] < 3e-3
-    np.testing.assert_array_equal(render._rectified(th, jnp.full(th.shape, 5), 5), exact)
-    # away from the kinks (|sin| > 0.3) sixty-four harmonics agree to 1e-4
-    far = np.abs(np.sin(np.asarray(th)))[:, None] * np.ones(4) > 0.3
-    far &= np.abs(np.cos(np.asarray(th)))[:, None] > 0.3
-    assert float(np.abs(np.asarray(render._rectified(th, jnp.full(th.shape, 64), 65) - exact))[far].max()) < 1e-4
+def test_phase_sums_equal_the_node_by_node_sums():
+    """The local grids' phase photos by factored exponentials and one matrix product
+    (:func:`render._phase_sums`) equal the direct sums over the nodes: the exact rectified phases
+    where the grid resolves all ``n_max`` harmonics, the Fourier series cut after the resolved
+    harmonics elsewhere (both cases occur here)."""
+    photos = capture.photo_set(True)
+    om = np.array(photos.frequencies, float)
+    B, n, radius, n_max = 6, 19, 4.5, 12
+    rng = np.random.default_rng(4)
+    s = np.geomspace(0.002, 0.2, B)
+    rot = lambda a: np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    A = np.stack([rot(a) @ np.diag([si, 0.6 * si]) for a, si in zip(rng.uniform(0, np.pi, B), s)])
+    xs = rng.uniform(-1, 1, (B, 2))
+    u = np.linspace(-radius, radius, n)
+    U = np.stack(np.meshgrid(u, u), -1).reshape(-1, 2)  # rows: u_2, columns: u_1
+    g = np.exp(-0.5 * np.sum(U**2, -1)) * rng.uniform(0.5, 1.5, (B, n * n))
+    got = np.asarray(render._phase_sums(jnp.asarray(g.reshape(B, n, n), jnp.float32), jnp.asarray(xs, jnp.float32),
+                                        jnp.asarray(A, jnp.float32), photos, radius, n_max))
+    harm = np.asarray(render._resolved_harmonics(jnp.asarray(np.einsum("bij,fi->bfj", A, om)), radius, n, n_max))
+    assert (harm == n_max).any() and (harm < n_max).any()
+    th = (xs[:, None, :] + U @ np.swapaxes(A, 1, 2)) @ om.T  # (B, N, F)
+    exact = np.maximum(np.stack([np.sin(th), np.cos(th), -np.sin(th), -np.cos(th)], -1), 0)
+    k = np.arange(4)
+    series = 1 / np.pi + 0.5 * np.sin(th[..., None] + k * np.pi / 2)
+    for m in range(1, n_max + 1):
+        on = (harm >= m)[:, None, :, None]
+        series -= on * 2 / np.pi * (-1.0) ** (m * k) * np.cos(2 * m * th)[..., None] / (4 * m * m - 1)
+    phases = np.where((harm == n_max)[:, None, :, None], exact, series)
+    expect = np.einsum("bn,bnfk->bfk", g, phases)
+    np.testing.assert_allclose(got, expect, atol=2e-5 * g.sum(-1).max())
 
 
 def test_capture_physics(small_capture):

@@ -71,46 +71,82 @@ class PhotoSet:
         return out + [e.name for e in self.extras]
 
 
-def _chebyshev(coef, x):
-    """Clenshaw's sum of sum_{n>=1} coef[n-1] T_n(x) (coef: list of arrays broadcastable to x)."""
-    b1, b2 = jnp.zeros_like(x), jnp.zeros_like(x)
-    for a in reversed(coef):
-        b1, b2 = a + 2 * x * b1 - b2, b1
-    return x * b1 - b2
-
-
-def _rectified(th, harmonics=None, n_max: int = 0):
+def _rectified(th):
     r"""The four phases :math:`\max(0, \sin(\theta + k\pi/2))`, k = 0..3, of Sec. 4.3 at phases
-    ``th`` (..., F): (..., F, 4).
-
-    With ``harmonics`` (integers in [0, ``n_max``], broadcastable to th): where it is below
-    ``n_max``, the kinks are replaced by the Fourier series truncated after that many harmonics,
-    :math:`\max(0, \sin\phi) = \tfrac12\sin\phi + \tfrac1\pi - \tfrac2\pi\sum_{n\ge1}
-    \frac{\cos 2n\phi}{4n^2 - 1}` (:math:`\cos 2n(\theta + k\pi/2) = (-1)^{nk}\cos 2n\theta`);
-    where it equals ``n_max`` the exact phases are kept."""
+    ``th`` (..., F): (..., F, 4)."""
     s, c = jnp.sin(th), jnp.cos(th)
-    exact = jnp.maximum(jnp.stack([s, c, -s, -c], axis=-1), 0.0)
-    if harmonics is None or n_max < 1:
-        return exact
-    coef = [jnp.where(harmonics >= n, 1.0 / (4 * n * n - 1), 0.0) for n in range(1, n_max)]
-    c2 = 1.0 - 2.0 * s * s  # cos 2 theta
-    every = _chebyshev(coef, c2)  # sum over n of coef_n cos 2 n theta
-    even = _chebyshev(coef[1::2], 2 * c2 * c2 - 1)  # the even n only (cos 4 m theta)
-    a_even = 1 / np.pi - 2 / np.pi * every
-    a_odd = 1 / np.pi - 2 / np.pi * (2 * even - every)  # (-1)^n flips the odd n
-    series = jnp.stack([0.5 * s + a_even, 0.5 * c + a_odd, -0.5 * s + a_even, -0.5 * c + a_odd], axis=-1)
-    return jnp.where((harmonics < n_max)[..., None], series, exact)
+    return jnp.maximum(jnp.stack([s, c, -s, -c], axis=-1), 0.0)
 
 
-def _levels(x, photos: PhotoSet, aspect: float, harmonics=None, n_max: int = 0):
-    """Grey levels in [0, 1] of every photo at screen points ``x`` (..., 2): (..., n_photos);
-    ``harmonics`` (..., F) band-limits the phase patterns (:func:`_rectified`)."""
-    w = jnp.exp(-0.5 * (x[..., 0] ** 2 + (aspect * x[..., 1]) ** 2))
+def _phase_sums(g, xs, A, photos: PhotoSet, radius: float, n_max: int):
+    r"""Sums :math:`\sum_n g_n \max(0, \sin(\theta_f(x_n) + k\pi/2))` of node values ``g``
+    (B, n, n) on a local grid (nodes :math:`x = x_s + A u`, u on the square grid of
+    ``linspace(-radius, radius, n)``, rows = u_2) over the phases
+    :math:`\theta_f = \omega_f^\top x` of every frequency: (B, F, 4).
+
+    On the grid :math:`\theta_f = \omega_f^\top x_s + \nu_f^\top u` with :math:`\nu_f = A^\top\omega_f`,
+    so :math:`e^{im\theta}` factors into one exponential per axis and
+    :math:`\sum_n g_n e^{im\theta_n} = e^{im\omega^\top x_s}\sum_r e^{im\nu_2 u_r}\sum_c g_{rc}e^{im\nu_1 u_c}`
+    (a matrix product, no per-node transcendental). The rectified sine's Fourier series,
+    :math:`\max(0, \sin\phi) = \tfrac1\pi + \tfrac12\sin\phi - \tfrac2\pi\sum_{n\ge1}
+    \frac{\cos 2n\phi}{4n^2 - 1}` (:math:`\cos 2n(\theta + k\pi/2) = (-1)^{nk}\cos 2n\theta`), then
+    gives the four phases from the harmonics m = 1, 2, 4, ..., 2 ``n_max``:
+
+    * where the grid resolves fewer than ``n_max`` of the harmonics 2n (:func:`_resolved_harmonics`),
+      the series is cut after the resolved ones: the lobe does not see the others (their aliases
+      would be the trapezoid rule's error at the kinks);
+    * where it resolves all, the kinks are summed exactly,
+      :math:`\max(0, \pm s) = (|s| \pm s)/2`, with :math:`\sum g |\sin\theta|` and
+      :math:`\sum g |\cos\theta|` node by node (from the factored exponentials)."""
+    B, n, _ = g.shape
+    om = jnp.asarray(np.array(photos.frequencies, np.float32))  # (F, 2)
+    u = jnp.linspace(-radius, radius, n, dtype=g.dtype)
+    nu = jnp.einsum("bij,fi->bfj", A, om)  # (B, F, 2)
+    harm = _resolved_harmonics(nu, radius, n, n_max)  # (B, F)
+    ms = np.array((1,) + tuple(2 * k for k in range(1, n_max + 1)), np.float32)
+    # e^{i m nu_a u} per axis: (B, F, M, n) cosines and sines
+    ph1, ph2 = (nu[..., a, None, None] * ms[:, None] * u for a in (0, 1))
+    c1, s1, c2, s2 = jnp.cos(ph1), jnp.sin(ph1), jnp.cos(ph2), jnp.sin(ph2)
+    # sum over columns as one real matrix product per pixel: (n_r, n_c) @ (n_c, 2 F M)
+    R = jnp.einsum("brc,bkc->bkr", g, jnp.stack([c1, s1], 1).reshape(B, -1, n)).reshape((B, 2) + c1.shape[1:])
+    Rc, Rs = R[:, 0], R[:, 1]  # sum_c g cos / sin(m nu_1 u_c): (B, F, M, n_r)
+    sr = jnp.sum(Rc * c2 - Rs * s2, -1)  # real and imaginary parts of sum_n g e^{i m nu.u_n}
+    si = jnp.sum(Rc * s2 + Rs * c2, -1)
+    c0 = (xs @ om.T)[..., None] * ms  # (B, F, M)
+    re, im = jnp.cos(c0) * sr - jnp.sin(c0) * si, jnp.sin(c0) * sr + jnp.cos(c0) * si  # sum g e^{i m theta}
+    G0 = jnp.sum(g, (1, 2))[:, None]
+    S1, C1 = im[..., 0], re[..., 0]  # sum g sin(theta), sum g cos(theta)
+    k = np.arange(1, n_max + 1)
+    coef = jnp.where(harm[..., None] >= k, 1.0 / (4.0 * k * k - 1.0), 0.0)  # (B, F, n_max)
+    every = jnp.sum(coef * re[..., 1:], -1)
+    alt = jnp.sum(coef * re[..., 1:] * (-1.0) ** k, -1)
+    a_even, a_odd = G0 / np.pi - 2 / np.pi * every, G0 / np.pi - 2 / np.pi * alt
+    series = jnp.stack([0.5 * S1 + a_even, 0.5 * C1 + a_odd, -0.5 * S1 + a_even, -0.5 * C1 + a_odd], -1)
+    # exact kinks: cos and sin of theta node by node from the per-axis factors (m = 1)
+    cc, sc = jnp.cos(c0[..., 0, None]), jnp.sin(c0[..., 0, None])
+    ar, ai = c2[..., 0, :] * cc - s2[..., 0, :] * sc, c2[..., 0, :] * sc + s2[..., 0, :] * cc  # e^{i(c0 + nu_2 u_r)}
+    br, bi = c1[..., 0, None, :], s1[..., 0, None, :]
+    cos_t = ar[..., :, None] * br - ai[..., :, None] * bi  # (B, F, n_r, n_c)
+    sin_t = ar[..., :, None] * bi + ai[..., :, None] * br
+    AS = jnp.sum(g[:, None] * jnp.abs(sin_t), (-1, -2))
+    AC = jnp.sum(g[:, None] * jnp.abs(cos_t), (-1, -2))
+    exact = 0.5 * jnp.stack([AS + S1, AC + C1, AS - S1, AC - C1], -1)
+    return jnp.where((harm >= n_max)[..., None], exact, series)
+
+
+def _window(x, aspect: float):
+    """The Gaussian window of every pattern (Sec. 4.1) at screen points ``x`` (..., 2)."""
+    return jnp.exp(-0.5 * (x[..., 0] ** 2 + (aspect * x[..., 1]) ** 2))
+
+
+def _levels(x, photos: PhotoSet, aspect: float):
+    """Grey levels in [0, 1] of every photo at screen points ``x`` (..., 2): (..., n_photos)."""
+    w = _window(x, aspect)
     cols = []
     if photos.frequencies:
         om = jnp.asarray(np.array(photos.frequencies, dtype=np.float32))
         th = x @ om.T  # (..., F)
-        ph = _rectified(th, harmonics, n_max).reshape(th.shape[:-1] + (4 * len(photos.frequencies),))
+        ph = _rectified(th).reshape(th.shape[:-1] + (4 * len(photos.frequencies),))
         cols.append(w[..., None] * ph)
     for e in photos.extras:
         if e.kind == "window":
@@ -137,10 +173,9 @@ def _shown(levels, display: Display):
     return display.shown(jnp.round(levels * 255.0))
 
 
-def screen_radiance(x, photos: PhotoSet, display: Display, harmonics=None, n_max: int = 0):
+def screen_radiance(x, photos: PhotoSet, display: Display):
     """Relative radiance (full white = 1, before the angular profile) of every photo at screen
-    points ``x`` (..., 2): the continuous pattern above the panel's black level, zero off the screen
-    (``harmonics``, ``n_max``: see :func:`_rectified`).
+    points ``x`` (..., 2): the continuous pattern above the panel's black level, zero off the screen.
 
     This is what the local grids integrate: their nodes cannot resolve LCD pixel edges or the
     level steps of 8-bit images shown through binary frames. Over a lobe a few pixels wide the
@@ -148,7 +183,7 @@ def screen_radiance(x, photos: PhotoSet, display: Display, harmonics=None, n_max
     (1/180 of white) average out; the global grid keeps both exactly (:func:`screen_weights`)."""
     hx, hy = np.pi, np.pi / display.aspect
     inside = (jnp.abs(x[..., 0]) <= hx) & (jnp.abs(x[..., 1]) <= hy)
-    lit = display.black_level + (1.0 - display.black_level) * _levels(x, photos, display.aspect, harmonics, n_max)
+    lit = display.black_level + (1.0 - display.black_level) * _levels(x, photos, display.aspect)
     return jnp.where(inside[..., None], lit, 0.0)
 
 
@@ -305,7 +340,7 @@ def _half_vector_map(x, p, frame_n, wo, frame: Frame):
 
 
 def _local_grids(surf: Surface, p, frame: Frame, radius: float, n_nodes: int):
-    """For each mixture lobe: grid nodes (B, 2, n^2, 2), node weight (B, 2), the lobe's largest
+    """The mirror points xs (B, 2) and, for each mixture lobe: grid nodes (B, 2, n^2, 2), node weight (B, 2), the lobe's largest
     screen std (B, 2), whether its mirror ray reaches the screen (B,), and the grid's axes A
     (B, 2, 2, 2): nodes = mirror point + A u on the square grid u."""
     wo = frame.E - p
@@ -332,21 +367,39 @@ def _local_grids(surf: Surface, p, frame: Frame, radius: float, n_nodes: int):
         weights.append(detA * hu**2)
         widths.append(jnp.sqrt(jnp.max(jnp.sum(A**2, axis=-2), axis=-1)))  # longest column ~ largest std
         axes.append(A)
-    return jnp.stack(nodes, 1), jnp.stack(weights, 1), jnp.stack(widths, 1), hits, jnp.stack(axes, 1)
+    return xs, jnp.stack(nodes, 1), jnp.stack(weights, 1), jnp.stack(widths, 1), hits, jnp.stack(axes, 1)
 
 
-def _resolved_harmonics(A, photos: PhotoSet, radius: float, n_nodes: int, n_max: int):
-    """How many harmonics 2n omega of the rectified patterns a local grid with axes ``A`` (B, 2, 2)
-    integrates without aliasing, per pixel and frequency (B, F), at most ``n_max``.
+def _resolved_harmonics(nu, radius: float, n_nodes: int, n_max: int):
+    """How many harmonics 2n omega of the rectified patterns a local grid integrates without
+    aliasing, per pixel and frequency (B, F), at most ``n_max``; ``nu`` (B, F, 2) = A^T omega, the
+    frequencies in grid units.
 
-    On the grid u (spacing h, lobe std ~ 1) the frequency omega becomes nu = A^T omega; a term
-    exp(i m nu . u) is integrated to within e^-18 while |m nu_j| <= 2 pi / h - 6 on both axes
-    (the lobe's spectrum has decayed by then), so the harmonics above are left out: the lobe does
-    not see them, and their aliases would be the trapezoid rule's error at the kinks."""
+    On the grid u (spacing h, lobe std ~ 1) a term exp(i m nu . u) is integrated to within e^-18
+    while |m nu_j| <= 2 pi / h - 6 on both axes (the lobe's spectrum has decayed by then), so the
+    harmonics above are left out: the lobe does not see them, and their aliases would be the
+    trapezoid rule's error at the kinks."""
     h = 2 * radius / (n_nodes - 1)
-    nu = jnp.einsum("bij,fi->bfj", A, jnp.asarray(np.array(photos.frequencies, np.float32)))
     m = (2 * np.pi / h - 6.0) / (2 * jnp.max(jnp.abs(nu), -1) + 1e-12)
     return jnp.clip(jnp.floor(m), 0, n_max).astype(jnp.int32)
+
+
+def _local_sums(g, nodes, xs, A, photos: PhotoSet, display: Display, radius: float, n_max: int):
+    r""":math:`\sum_n g_n S_j(x_n)` over a local grid (nodes (B, n^2, 2) = ``xs`` + A u) for every
+    photo j, with :math:`S_j` the continuous pattern of :func:`screen_radiance`: (B, n_photos).
+    The phase photos come from :func:`_phase_sums`."""
+    B, N = g.shape
+    hx, hy = np.pi, np.pi / display.aspect
+    g = jnp.where((jnp.abs(nodes[..., 0]) <= hx) & (jnp.abs(nodes[..., 1]) <= hy), g, 0.0)
+    cols = []
+    if photos.frequencies:
+        n = int(round(np.sqrt(N)))
+        gw = (g * _window(nodes, display.aspect)).reshape(B, n, n)
+        cols.append(_phase_sums(gw, xs, A, photos, radius, n_max).reshape(B, -1))
+    if photos.extras:
+        cols.append(jnp.einsum("bn,bnj->bj", g, _levels(nodes, PhotoSet((), photos.extras), display.aspect)))
+    bl = display.black_level
+    return bl * jnp.sum(g, -1, keepdims=True) + (1.0 - bl) * jnp.concatenate(cols, -1)
 
 
 def _render_chunk(surf: Surface, p, frame: Frame, use, gnodes, W, display: Display, photos: PhotoSet,
@@ -357,15 +410,13 @@ def _render_chunk(surf: Surface, p, frame: Frame, use, gnodes, W, display: Displ
     out = (dif @ W)[..., None] * surf.a_d[:, None, :]
     spec_sum = spec @ W if spec_global else 0.0
     if any(local):
-        nodes, weights, _, _, axes = _local_grids(surf, p, frame, radius, n_nodes)
+        xs, nodes, weights, _, _, axes = _local_grids(surf, p, frame, radius, n_nodes)
         for l in range(2):
             if not local[l]:
                 continue
             onehot = jnp.zeros((p.shape[0], 2), p.dtype).at[:, l].set(use[:, l].astype(p.dtype))
             _, sl = _integrand(nodes[:, l], surf, p, frame, display, onehot, False, True, shadows, lobe=l)
-            harm = _resolved_harmonics(axes[:, l], photos, radius, n_nodes, n_max)[:, None, :] if photos.frequencies else None
-            lit = screen_radiance(nodes[:, l], photos, display, harm, n_max)
-            spec_sum = spec_sum + jnp.einsum("bn,bnj->bj", sl * weights[:, l, None], lit)
+            spec_sum = spec_sum + _local_sums(sl * weights[:, l, None], nodes[:, l], xs, axes[:, l], photos, display, radius, n_max)
     return out + jnp.asarray(spec_sum)[..., None] * surf.a_s[:, None, :]
 
 
@@ -403,7 +454,7 @@ def render(surf: Surface, points, setup, display: Display, photos: PhotoSet, qua
     for i in range(0, P, chunk):
         sl = slice(i, min(i + chunk, P))
         pad = chunk - (sl.stop - sl.start)
-        _, _, w_, h_, _ = _local_grids_jit(_as_surface(surf, sl, pad), jnp.asarray(np.pad(points[sl], [(0, pad), (0, 0)], mode="edge")), frame, quad.local_radius, 3)
+        _, _, _, w_, h_, _ = _local_grids_jit(_as_surface(surf, sl, pad), jnp.asarray(np.pad(points[sl], [(0, pad), (0, 0)], mode="edge")), frame, quad.local_radius, 3)
         widths.append(np.asarray(w_)[: sl.stop - sl.start])
         hits.append(np.asarray(h_)[: sl.stop - sl.start])
     widths, hits = np.concatenate(widths), np.concatenate(hits)
