@@ -129,17 +129,19 @@ def bench_quadrature(per_pixel_analytic_s: float, n_pixels: int = 8, tol: float 
     return {"tolerance": tol, "rows": rows, "min_speedup": min(r["speedup"] for r in rows), "goal_speedup": 1000.0}
 
 
-def bench_simulate(sample: str, size: int) -> dict:
+def bench_simulate(sample: str, size: int, keep: Path | None = None) -> dict:
     """Wall time and peak memory of one whole simulated capture (all photos, relighting views and
-    the calibration photo) written to a store, in a fresh process so that its peak memory is its own."""
+    the calibration photo) written to a store, in a fresh process so that its peak memory is its own.
+    The store is kept in folder ``keep`` (as ``SAMPLE_SIZE.zarr``, replacing one there) if given."""
     import subprocess
     import sys
 
+    out = f"{str(keep)!r} + '/{sample}_{size}.zarr'" if keep else "tmp.name + '/c.zarr'"
     code = (
         "import json, resource, tempfile, time\n"
         "from paper_repro.simulate.capture import simulate\n"
         "tmp = tempfile.TemporaryDirectory()\n"
-        f"t0 = time.perf_counter(); ds = simulate({sample!r}, {size}, progress=False, out=tmp.name + '/c.zarr')\n"
+        f"t0 = time.perf_counter(); ds = simulate({sample!r}, {size}, progress=False, out={out}, overwrite=True)\n"
         "print(json.dumps({'seconds': time.perf_counter() - t0, 'photos': ds.sizes['photo'], "
         "'peak_rss_gib': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}))\n"
     )
@@ -240,6 +242,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--out", type=Path, default=Path("figures/benchmark.json"))
     ap.add_argument("--simulate-sizes", type=int, nargs="*", default=[256], help="capture sizes to simulate (1024: about 40 min)")
     ap.add_argument("--simulate-sample", default="pynchon")
+    ap.add_argument("--simulate-keep", type=Path, default=None, help="folder to keep the simulated stores in")
     ap.add_argument("--lm-pixels", type=int, default=4096, help="pixels of the LM comparison (0: skip)")
     ap.add_argument("--fit-capture", default=None, help="capture store to reconstruct (e.g. data/pynchon_1024.zarr)")
     ap.add_argument("--fit-monitor", default=None, help="monitor calibration JSON for --fit-capture")
@@ -251,7 +254,7 @@ def main(argv=None) -> dict:
     if "quadrature" not in args.skip and "model" in report:
         report["analytic_vs_quadrature"] = bench_quadrature(report["model"]["spectrum_s"] / report["model"]["pixels"])
     if "simulate" not in args.skip:
-        report["simulate"] = [bench_simulate(args.simulate_sample, n) for n in args.simulate_sizes]
+        report["simulate"] = [bench_simulate(args.simulate_sample, n, args.simulate_keep) for n in args.simulate_sizes]
     if args.lm_pixels:
         report["lm_comparison"] = bench_lm(args.lm_pixels)
     if args.fit_capture:
