@@ -14,3 +14,27 @@ One module per concept of the paper (see README.md for the map):
 """
 
 __version__ = "0.1.0"
+
+
+def _enable_compilation_cache() -> None:
+    """Keep XLA's compiled programs on disk (JAX's persistent compilation cache), so that a later
+    process (the next fit, the next notebook's kernel, the next test run) loads what an earlier one
+    compiled instead of compiling it again: seconds per program on a CPU, a third of a 1024 x 1024
+    fit's time when cold. The cache lives in ``$XDG_CACHE_HOME/paper-repro/jax`` (default
+    ``~/.cache``); ``PAPER_REPRO_JAX_CACHE=DIR`` moves it, ``PAPER_REPRO_JAX_CACHE=0`` turns it off,
+    and a cache configured for JAX itself (``JAX_COMPILATION_CACHE_DIR``) is left alone."""
+    import os
+
+    setting = os.environ.get("PAPER_REPRO_JAX_CACHE", "")
+    if setting == "0" or os.environ.get("JAX_COMPILATION_CACHE_DIR"):
+        return
+    import jax
+
+    if jax.config.jax_compilation_cache_dir:
+        return
+    cache = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    jax.config.update("jax_compilation_cache_dir", setting or os.path.join(cache, "paper-repro", "jax"))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.1)
+
+
+_enable_compilation_cache()

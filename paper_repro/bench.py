@@ -212,10 +212,14 @@ def bench_lm(P: int = 4096, steps=(4, 8, 16), repeat: int = 2) -> dict:
 
 
 def bench_fit(capture: str, monitor: str, per_pixel_size: int | None = None) -> dict:
-    """Wall time per stage, CPU time and peak memory of a whole reconstruction (fresh process;
-    compilation included, as a user running ``paper-repro fit`` pays it)."""
+    """Wall time per stage, CPU time and peak memory of a whole reconstruction, in a fresh process
+    with an empty compilation cache (compilation included, as the first ``paper-repro fit`` on a
+    machine pays it), then once more in another process that finds the programs in the cache
+    (``warm``: every later fit of a capture of that size)."""
+    import os
     import subprocess
     import sys
+    import tempfile
 
     code = (
         "import json, resource, time\n"
@@ -227,11 +231,13 @@ def bench_fit(capture: str, monitor: str, per_pixel_size: int | None = None) -> 
         "print(json.dumps({'timings_s': res.attrs['timings_s'], 'size': ds.sizes['y'], 'stages': res.attrs['stages'], "
         "'cpu_s': ru.ru_utime + ru.ru_stime, 'peak_rss_gib': ru.ru_maxrss / 2**20}))\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    res = json.loads(out.stdout.strip().splitlines()[-1])
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "PAPER_REPRO_JAX_CACHE": cache}
+        cold, warm = (json.loads(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                                                env=env).stdout.strip().splitlines()[-1]) for _ in range(2))
     paper = {"coupled": 15 * 60.0, "per_pixel": 90 * 60.0, "upsample": 10 * 60.0, "total": 2 * 3600.0}
-    return {"capture": capture, **res, "paper_matlab_quad_core_s": paper, "goal_total_s": 120.0 if res["size"] == 1024 else None,
-            "goal_peak_rss_gib": 8.0}
+    return {"capture": capture, **cold, "warm": {k: warm[k] for k in ("timings_s", "cpu_s", "peak_rss_gib")},
+            "paper_matlab_quad_core_s": paper, "goal_total_s": 120.0 if cold["size"] == 1024 else None, "goal_peak_rss_gib": 8.0}
 
 
 def main(argv=None) -> dict:
@@ -283,8 +289,9 @@ def main(argv=None) -> dict:
               f"{100 * r['share_within_1pct_of_best']:.0f}% of pixels within 1% of the best")
     if "fit" in report:
         f = report["fit"]
-        print(f"fit {f['size']}x{f['size']}: " + ", ".join(f"{k} {v:.1f} s" for k, v in f["timings_s"].items())
-              + f"; peak {f['peak_rss_gib']:.2f} GiB (paper: about 2 h in Matlab on a quad-core laptop)")
+        for label, r in (("empty compilation cache", f), ("warm compilation cache", f["warm"])):
+            print(f"fit {f['size']}x{f['size']}, {label}: " + ", ".join(f"{k} {v:.1f} s" for k, v in r["timings_s"].items())
+                  + f"; peak {r['peak_rss_gib']:.2f} GiB (paper: about 2 h in Matlab on a quad-core laptop)")
     print(f"report written to {args.out}")
     return report
 

@@ -27,7 +27,7 @@ import yaml
 
 from . import patterns
 from .setup import Setup
-from .store import PHOTO_KINDS, SCHEMA_VERSION
+from .store import CLIP_LEVEL, PHOTO_KINDS, SCHEMA_VERSION, clipped_measurements, photo_groups
 
 SUFFIXES = (".exr", ".tif", ".tiff")
 
@@ -139,7 +139,9 @@ def import_capture(photo_dir, geometry_yaml) -> xr.Dataset:
         "photo_names": expected,
         "source": str(photo_dir),
     }
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+    ds = xr.Dataset(data, coords=coords, attrs=attrs)
+    clipped = clipped_measurements(photos, photo_groups(ds))
+    return ds.assign(clipped=(("frequency", "y", "x", "channel"), clipped, {"threshold": CLIP_LEVEL}))
 
 
 def _coords(plan, freqs, u) -> dict:

@@ -23,11 +23,10 @@ import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
-from . import fresnel, lm, model, priors, upsample
+from . import fresnel, lm, model, priors, store, upsample
 from .emission import MonitorEmission
 from .initial import InitialGuess, initial_theta
 from .setup import Setup
-from .store import PHOTO_KINDS
 
 
 @dataclass(frozen=True)
@@ -43,7 +42,7 @@ class FitConfig:
     upsample_window: int = 5  # Sec. 7.2
     cg_iterations: int = 60
     chunk: int = 16384  # pixels per jitted call in the per-pixel stage
-    saturation: float = 0.999  # photo values at or above this count as clipped
+    saturation: float = store.CLIP_LEVEL  # photo values at or above this count as clipped
     refit_fraction: float | None = 0.02  # per-pixel stage: search normals where more data is unexplained
 
     def as_dict(self) -> dict:
@@ -78,21 +77,15 @@ def sample_points(ds: xr.Dataset) -> np.ndarray:
 
 def saturation_mask(ds: xr.Dataset, freq_index, threshold: float, band: int = 64) -> np.ndarray:
     """Validity (N, N, F, 3) of the measurements at the frequencies ``freq_index``: False where
-    any photo combined into it (four phases; window and black for the DC) is clipped."""
-    kind = ds.photo_kind.values
-    ox, oy = ds.omega_x.values, ds.omega_y.values
-    groups = []
-    for j in freq_index:
-        wx, wy = int(ds.freq_x[j]), int(ds.freq_y[j])
-        if wx == 0 and wy == 0:
-            groups.append(np.flatnonzero((kind == PHOTO_KINDS["window"]) | (kind == PHOTO_KINDS["black"])))
-        else:
-            groups.append(np.flatnonzero((kind == PHOTO_KINDS["phase"]) & (ox == wx) & (oy == wy)))
+    any photo combined into it (four phases; window and black for the DC) is clipped. Read from
+    the store's ``clipped`` where it was made at this ``threshold``, else from the photos."""
+    if "clipped" in ds and ds.clipped.attrs.get("threshold") == threshold:
+        return ~np.ascontiguousarray(ds.clipped.isel(frequency=list(freq_index)).values.transpose(1, 2, 0, 3))
+    groups = store.photo_groups(ds, freq_index)
     N = ds.sizes["y"]
     mask = np.empty((N, N, len(freq_index), 3), bool)
     for y0 in range(0, N, band):
-        clipped = ds.photos[:, y0 : y0 + band].values >= threshold  # (photos, rows, N, 3)
-        mask[y0 : y0 + band] = np.stack([~clipped[g].any(0) for g in groups], axis=2)
+        mask[y0 : y0 + band] = ~store.clipped_measurements(ds.photos[:, y0 : y0 + band].values, groups, threshold).transpose(1, 2, 0, 3)
     return mask
 
 
@@ -100,8 +93,8 @@ def measurements(ds: xr.Dataset, cfg: FitConfig = FitConfig()) -> Measurements:
     """Spectra, saturation mask and geometry of a capture store (held-out frequencies left out)."""
     use = np.flatnonzero(ds.held_out.values == 0)
     freqs = np.stack([ds.freq_x.values[use], ds.freq_y.values[use]], -1)
-    sp = ds.spectrum.isel(frequency=use).values  # (F, N, N, 3, 2)
-    Z = (sp[..., 0] + 1j * sp[..., 1]).transpose(1, 2, 0, 3).astype(np.complex64)
+    sp = np.ascontiguousarray(ds.spectrum.isel(frequency=use).values, dtype=np.float32)  # (F, N, N, 3, 2)
+    Z = np.ascontiguousarray(sp.view(np.complex64)[..., 0].transpose(1, 2, 0, 3))  # (real, imag) pairs read as complex
     return Measurements(Z, saturation_mask(ds, use, cfg.saturation), sample_points(ds), freqs, setup_of(ds))
 
 
@@ -163,7 +156,8 @@ REFIT_BLOCK = 1024
 
 
 def _take(tree, idx):
-    return jax.tree.map(lambda v: v[idx], tree)
+    """Rows ``idx`` of every array of a pytree (gathered by numpy: no compilation per shape)."""
+    return jax.tree.map(lambda v: jnp.asarray(np.asarray(v)[idx]), tree)
 
 
 def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmission, cfg: FitConfig, rows=None):
@@ -173,7 +167,8 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     (:func:`paper_repro.lm.search_normals`), the same refined for a near-mirror lobe
     (:func:`paper_repro.lm.refine_normals`) and a search of the lobe's shape
     (:func:`paper_repro.lm.search_lobe`), each followed by the LM iterations; the best of the
-    three gets the LM iterations once more and replaces the pixel's fit if it ends lower."""
+    three replaces the pixel's fit if it ends lower, and where it still leaves more than
+    ``cfg.refit_fraction`` unexplained it gets the LM iterations once more."""
     rows = slice(0, m.Z.shape[0]) if rows is None else rows
     part = Measurements(m.Z[rows], m.mask[rows], m.points[rows], m.frequencies, m.setup)
     pre = _pre(part, emission)
@@ -182,24 +177,33 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     th, cost = lm.lm_pixels(start, data, pre, pri, iterations)
     if cfg.refit_fraction is None:
         return np.asarray(th)
-    bad = np.flatnonzero(np.asarray(lm.data_fraction(th, data, pre)) > cfg.refit_fraction)
-    if len(bad) == 0:
-        return np.asarray(th)
-    th = np.array(th)
-    block = REFIT_BLOCK
-    for i in range(0, len(bad), block):  # fixed-size blocks (padded): one compiled shape
-        part_idx = bad[i : i + block]
-        idx = np.pad(part_idx, (0, block - len(part_idx)), mode="edge")
-        sub_pre, sub_data = pre._replace(pixels=_take(pre.pixels, idx)), _take(data, idx)
+    th, cost = np.array(th), np.array(cost)
+
+    def blocks(todo, step):
+        """``step(idx, sub_data, sub_pre) -> (theta, cost)`` on the pixels ``todo`` in fixed-size
+        blocks (padded: one compiled shape); keeps what lowers a pixel's cost."""
+        for i in range(0, len(todo), REFIT_BLOCK):
+            part_idx = todo[i : i + REFIT_BLOCK]
+            n = len(part_idx)
+            idx = np.pad(part_idx, (0, REFIT_BLOCK - n), mode="edge")
+            t, c = step(idx, _take(data, idx), pre._replace(pixels=_take(pre.pixels, idx)))
+            t, c = np.asarray(t)[:n], np.asarray(c)[:n]
+            keep = c < cost[part_idx]
+            th[part_idx[keep]], cost[part_idx[keep]] = t[keep], c[keep]
+
+    def restarts(idx, sub_data, sub_pre):
         t0 = jnp.asarray(th[idx])
         wide = lm.search_normals(t0, sub_data, sub_pre, pri, centre=start[idx, 8:10])
         runs = [lm.lm_pixels(c, sub_data, sub_pre, pri, iterations)
                 for c in (wide, lm.refine_normals(wide, sub_data, sub_pre, pri), lm.search_lobe(t0, sub_data, sub_pre, pri))]
         pick = jnp.argmin(jnp.nan_to_num(jnp.stack([c for _, c in runs]), nan=jnp.inf), 0)  # per pixel, the first of the lowest
-        best = jnp.stack([t for t, _ in runs])[pick, jnp.arange(len(idx))]
-        best, c_best = lm.lm_pixels(best, sub_data, sub_pre, pri, iterations)  # the winner goes on
-        keep = np.asarray(c_best < cost[idx])[: len(part_idx)]
-        th[part_idx[keep]] = np.asarray(best)[: len(part_idx)][keep]
+        return jnp.stack([t for t, _ in runs])[pick, jnp.arange(len(idx))], jnp.stack([c for _, c in runs])[pick, jnp.arange(len(idx))]
+
+    def unexplained():
+        return np.flatnonzero(np.asarray(lm.data_fraction(jnp.asarray(th), data, pre)) > cfg.refit_fraction)
+
+    blocks(unexplained(), restarts)
+    blocks(unexplained(), lambda idx, d, p: lm.lm_pixels(jnp.asarray(th[idx]), d, p, pri, iterations))  # the LM goes on
     return th
 
 
@@ -261,7 +265,7 @@ def reconstruct(ds: xr.Dataset, emission: MonitorEmission, cfg: FitConfig = FitC
     import dask
     from tqdm.auto import tqdm
 
-    from . import results, store
+    from . import results
 
     out = None if out is None else Path(out)
     if out is not None and out.exists() and not overwrite:

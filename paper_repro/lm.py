@@ -64,6 +64,7 @@ class Priors(NamedTuple):
         return cls(jnp.asarray(mu, jnp.float32), jnp.asarray(1.0 / nu**2, jnp.float32))
 
 
+@jax.jit
 def white_dc(pre: model.Precomputed):
     """DC measurement of a flat white Lambertian (albedo 1) at each pixel (P,): the unit in which
     the data residuals are weighted (:func:`make_data`)."""
@@ -98,6 +99,7 @@ def limit_step(delta):
     return delta
 
 
+@jax.jit
 def project(theta):
     """Keep a step inside :data:`BOUNDS` and :data:`MAX_ALBEDO`."""
     theta = theta.at[..., :3].set(jnp.clip(theta[..., :3], 0.0, MAX_ALBEDO[0]))
@@ -243,7 +245,13 @@ def best_albedos(q, data: Data, pre: model.Precomputed, pri: Priors):
     return theta, pixel_costs(theta, data, pre, pri)
 
 
-@partial(jax.jit, static_argnames=("steps",))
+def _at_frequencies(data: Data, pre: model.Precomputed, keep) -> tuple[Data, model.Precomputed]:
+    """The problem restricted to the frequencies ``keep`` (indices; gathered by numpy)."""
+    take = lambda v, axis: jnp.asarray(np.take(np.asarray(v), keep, axis=axis))
+    pixels = pre.pixels._replace(K=take(pre.pixels.K, 2))
+    return Data(take(data.Z, 1), take(data.w, 1)), pre._replace(pixels=pixels, frame=pre.frame._replace(omega=take(pre.frame.omega, 0)))
+
+
 def search_normals(theta, data: Data, pre: model.Precomputed, pri: Priors, centre=None, radius: float = 0.25, steps: int = 11,
                    sigma: float = 0.06, max_frequency: float = 6.0):
     r"""Grid search of the tangent normal (``steps`` x ``steps`` offsets within +-``radius`` of
@@ -253,8 +261,14 @@ def search_normals(theta, data: Data, pre: model.Precomputed, pri: Priors, centr
     Returns theta with the best normal and ``log sigma`` reset to the wide value, to be refined by
     :func:`lm_pixels` on all frequencies. Used where the LM ends far from the data: a narrow lobe
     seen off its initial position gives the local steps nothing to follow."""
-    low = (jnp.max(jnp.abs(pre.frame.omega), -1) <= max_frequency).astype(data.w.dtype)
-    low_data = Data(data.Z, data.w * low[None, :, None])
+    keep = np.flatnonzero(np.max(np.abs(np.asarray(pre.frame.omega)), -1) <= max_frequency)
+    if len(keep) < pre.frame.omega.shape[0]:
+        data, pre = _at_frequencies(data, pre, keep)
+    return _search_normals(theta, data, pre, pri, centre, radius, steps, sigma)
+
+
+@partial(jax.jit, static_argnames=("steps",))
+def _search_normals(theta, low_data: Data, pre: model.Precomputed, pri: Priors, centre, radius, steps: int, sigma):
     u = jnp.linspace(-radius, radius, steps)
     offs = jnp.stack(jnp.meshgrid(u, u), -1).reshape(-1, 2)
     log_s = jnp.full(theta.shape[:1] + (1,), jnp.log(sigma), theta.dtype)
@@ -273,6 +287,7 @@ def search_normals(theta, data: Data, pre: model.Precomputed, pri: Priors, centr
     return best
 
 
+@jax.jit
 def data_fraction(theta, data: Data, pre: model.Precomputed):
     """Fraction of each pixel's weighted data energy the fit leaves unexplained (P,)."""
     r = model._spectrum(theta, pre) - data.Z

@@ -27,6 +27,8 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+from functools import partial
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -135,6 +137,7 @@ def precompute(
     return Precomputed(PixelGeometry(p, omega_o, we, K), frame)
 
 
+@partial(jax.jit, static_argnames=("aspect", "emission"))
 def _geometry_terms(p, x0, d, frame: ScreenFrame, aspect: float, emission: MonitorEmission):
     w = jax.tree.map(lambda v: jnp.asarray(v, dtype=d.dtype), patterns.window_gaussian(aspect))
     we = G.product(w, emission.gaussian(x0, d))

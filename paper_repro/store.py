@@ -4,7 +4,9 @@ Schemas (``attrs['kind']``):
 
 * ``capture``: ``photos`` (photo, y, x, channel) in camera units [0, 1] (1 = saturated);
   ``spectrum`` (frequency, y, x, channel, part) the combined complex measurements (part 0 real,
-  1 imaginary; Sec. 4.3); optionally the geometric ``calibration`` photo (y, x, channel); and in
+  1 imaginary; Sec. 4.3); optionally the geometric ``calibration`` photo (y, x, channel) and
+  ``clipped`` (frequency, y, x, channel), True where a photo combined into the measurement is at
+  or above ``clipped.attrs['threshold']`` (:func:`clipped_measurements`); and in
   simulated captures the ground truth ``a_d``, ``a_s`` (y, x, channel), ``sigma``, ``gamma``,
   ``height`` (y, x), ``normal`` (y, x, component) and the relighting photos ``relight`` (view,
   light, y, x, channel).
@@ -43,6 +45,31 @@ TRUTH_VARIABLES = {
 """Ground truth and relighting photos: only in simulated captures (all or none)."""
 CAPTURE_COORDS = ("photo_kind", "omega_x", "omega_y", "phase_k", "freq_x", "freq_y", "held_out", "x", "y")
 REQUIRED_ATTRS = ("setup", "photo_names", "size")
+
+
+CLIP_LEVEL = 0.999
+"""Photo values at or above this count as clipped (the camera saturates at 1)."""
+
+
+def photo_groups(ds: xr.Dataset, freq_index=None) -> list[np.ndarray]:
+    """The photos combined into the measurement at each frequency of ``freq_index`` (default: all):
+    its four phases, or the window and black photos for the DC (Sec. 4.3)."""
+    kind, ox, oy = ds.photo_kind.values, ds.omega_x.values, ds.omega_y.values
+    groups = []
+    for j in range(ds.sizes["frequency"]) if freq_index is None else freq_index:
+        wx, wy = int(ds.freq_x[j]), int(ds.freq_y[j])
+        if wx == 0 and wy == 0:
+            groups.append(np.flatnonzero((kind == PHOTO_KINDS["window"]) | (kind == PHOTO_KINDS["black"])))
+        else:
+            groups.append(np.flatnonzero((kind == PHOTO_KINDS["phase"]) & (ox == wx) & (oy == wy)))
+    return groups
+
+
+def clipped_measurements(photos, groups, threshold: float = CLIP_LEVEL) -> np.ndarray:
+    """(F, ..., 3) bool from photos (n_photos, ..., 3): any photo of each group at or above
+    ``threshold``, i.e. a measurement that saturation corrupted."""
+    hit = np.asarray(photos) >= threshold
+    return np.stack([hit[g].any(0) for g in groups])
 
 
 class StoreError(ValueError):
@@ -105,7 +132,7 @@ def validate_capture(ds: xr.Dataset) -> list[str]:
     """Problems with a capture Dataset (empty when valid)."""
     problems = header_problems(ds, "capture")
     simulated = any(v in ds for v in TRUTH_VARIABLES)
-    optional = {"calibration": ("y", "x", "channel")}
+    optional = {"calibration": ("y", "x", "channel"), "clipped": ("frequency", "y", "x", "channel")}
     for name, dims in {**CAPTURE_VARIABLES, **(TRUTH_VARIABLES if simulated else {}), **optional}.items():
         if name not in ds:
             if name not in optional:

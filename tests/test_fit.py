@@ -209,13 +209,25 @@ def test_interrupted_fit_resumes_from_saved_bands(captures, monitor, tmp_path):
 
 
 def test_saturated_measurements_are_masked(captures):
+    """Measurements with a clipped photo are masked: found in the photos, or read from the
+    store's ``clipped`` (the simulator's is what the photos give) where it was made at the fit's
+    threshold."""
     _, pyn, _ = captures
-    clipped = pyn.copy()
-    photos = clipped.photos.values.copy()
+    assert "clipped" in pyn
+    np.testing.assert_array_equal(fit.measurements(pyn).mask, fit.measurements(pyn.drop_vars("clipped")).mask)
+    photos = pyn.photos.values.copy()
     photos[-2, 3, 4, 1] = 1.0  # the window photo clipped at one pixel, green
-    m = fit.measurements(clipped.assign(photos=(clipped.photos.dims, photos)))
+    edited = pyn.drop_vars("clipped").assign(photos=(pyn.photos.dims, photos))
+    m = fit.measurements(edited)
     assert not m.mask[3, 4, 0, 1] and m.mask[3, 4, 0, 0] and m.mask[3, 4, 1:].all()
     assert m.mask.sum() == m.mask.size - 1
+    dims = ("frequency", "y", "x", "channel")
+    stored = store.clipped_measurements(photos, store.photo_groups(edited))
+    np.testing.assert_array_equal(fit.measurements(edited.assign(clipped=(dims, stored, {"threshold": store.CLIP_LEVEL}))).mask, m.mask)
+    # a stored mask is trusted at its own threshold only (one that says nothing is clipped here)
+    blank = np.zeros_like(stored)
+    assert fit.measurements(edited.assign(clipped=(dims, blank, {"threshold": store.CLIP_LEVEL}))).mask.all()
+    np.testing.assert_array_equal(fit.measurements(edited.assign(clipped=(dims, blank, {"threshold": 0.5}))).mask, m.mask)
 
 
 def test_result_store_and_textures(captures, monitor, tmp_path):

@@ -40,3 +40,24 @@ def test_console_script_and_readme_commands():
 def test_top_level_layout():
     for name in ("environment.yml", "paper_repro", "notebooks", "figures", "tests", "Makefile", "data_manifest.yaml", "README.md"):
         assert (ROOT / name).exists(), name
+
+
+def test_compilation_cache_follows_the_environment(tmp_path):
+    """Importing paper_repro puts JAX's persistent compilation cache where PAPER_REPRO_JAX_CACHE
+    says (by default under ~/.cache), turns it off for 0, and leaves a cache that JAX was given
+    itself alone."""
+    import os
+    import subprocess
+    import sys
+
+    code = "import paper_repro, jax; print(jax.config.jax_compilation_cache_dir)"
+
+    def cache_dir(**env):
+        base = {k: v for k, v in os.environ.items() if k not in ("PAPER_REPRO_JAX_CACHE", "JAX_COMPILATION_CACHE_DIR")}
+        out = subprocess.run([sys.executable, "-c", code], env={**base, **env}, capture_output=True, text=True, check=True)
+        return out.stdout.strip()
+
+    assert cache_dir(PAPER_REPRO_JAX_CACHE=str(tmp_path / "c")) == str(tmp_path / "c")
+    assert cache_dir(PAPER_REPRO_JAX_CACHE="0") == "None"
+    assert cache_dir(XDG_CACHE_HOME=str(tmp_path)) == str(tmp_path / "paper-repro" / "jax")
+    assert cache_dir(JAX_COMPILATION_CACHE_DIR=str(tmp_path / "mine")) == str(tmp_path / "mine")

@@ -168,7 +168,7 @@ def test_streamed_store_equals_the_in_memory_capture(small_capture, tmp_path):
     (same seed) as the capture built in memory; an existing store is not overwritten."""
     path = tmp_path / "mix.zarr"
     back = capture.simulate("mix", 12, seed=2, progress=False, out=path)
-    for v in ("photos", "spectrum", "relight", "calibration", "a_d"):
+    for v in ("photos", "spectrum", "clipped", "relight", "calibration", "a_d"):
         np.testing.assert_array_equal(back[v].values, small_capture[v].values)
     with pytest.raises(store.StoreError, match="exists"):
         capture.simulate("mix", 12, seed=2, progress=False, out=path)
@@ -242,6 +242,8 @@ def test_import_round_trip(small_capture, tmp_path):
     assert store.validate_capture(back) == []
     np.testing.assert_array_equal(back.photos.values, small_capture.photos.values)
     np.testing.assert_allclose(back.spectrum.values, small_capture.spectrum.values, atol=1e-6)
+    np.testing.assert_array_equal(back.clipped.values, small_capture.clipped.values)
+    assert back.clipped.attrs == small_capture.clipped.attrs
     for c in ("freq_x", "freq_y", "held_out", "omega_x", "omega_y", "phase_k", "photo_kind"):
         np.testing.assert_array_equal(back[c].values, small_capture[c].values)
     np.testing.assert_allclose(back.x.values, small_capture.x.values, atol=1e-6)

@@ -135,8 +135,9 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
 
     F = len(photos.frequencies)
     freqs = np.array([(0, 0)] + list(photos.frequencies))
-    shape = {"photos": (photos.n_photos, size, size, 3), "spectrum": (len(freqs), size, size, 3, 2)}
+    shape = {"photos": (photos.n_photos, size, size, 3), "spectrum": (len(freqs), size, size, 3, 2), "clipped": (len(freqs), size, size, 3)}
     ds = _dataset(name, sample, size, seed, setup, disp, camera, quad, photos, views, grid, normal, relight, calibration, freqs, shape)
+    groups = store.photo_groups(ds)
 
     weights = render.weights_for(photos, disp, quad)
 
@@ -157,25 +158,29 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
             Z = np.concatenate([patterns.combine_dc(shots[:, 4 * F], shots[:, 4 * F + 1])[:, None],
                                 patterns.combine_phases(z[:, :, 0], z[:, :, 1], z[:, :, 2], z[:, :, 3])], axis=1)  # (B, F+1, 3)
             band = lambda a: a.reshape((y1 - y0, size) + a.shape[1:])
-            put(slice(y0, y1), band(shots).transpose(2, 0, 1, 3), band(np.stack([Z.real, Z.imag], -1).astype(np.float32)).transpose(2, 0, 1, 3, 4))
+            shots = band(shots).transpose(2, 0, 1, 3)
+            put(slice(y0, y1), {"photos": shots, "spectrum": band(np.stack([Z.real, Z.imag], -1).astype(np.float32)).transpose(2, 0, 1, 3, 4),
+                                "clipped": store.clipped_measurements(shots, groups)})
 
     if out is None:
-        arrays = {k: np.empty(v, np.float32) for k, v in shape.items()}
+        arrays = {k: np.empty(v, bool if k == "clipped" else np.float32) for k, v in shape.items()}
 
-        def put(ys, shots, spec):
-            arrays["photos"][:, ys], arrays["spectrum"][:, ys] = shots, spec
+        def put(ys, parts):
+            for k, v in parts.items():
+                arrays[k][:, ys] = v
 
         bands(put)
         bar.close()
-        return ds.assign({k: (ds[k].dims, v) for k, v in arrays.items()})
+        return ds.assign({k: (ds[k].dims, v, ds[k].attrs) for k, v in arrays.items()})
     import zarr
 
     with store.atomic(out, overwrite) as tmp:
         ds.to_zarr(tmp, mode="w-", zarr_format=3, encoding=store.encoding(ds), consolidated=False, compute=False)
         group = zarr.open_group(tmp, mode="r+", zarr_format=3)
 
-        def put(ys, shots, spec):
-            group["photos"][:, ys], group["spectrum"][:, ys] = shots, spec
+        def put(ys, parts):
+            for k, v in parts.items():
+                group[k][:, ys] = v
 
         bands(put)
     bar.close()
@@ -192,11 +197,12 @@ def _dataset(name, sample, size, seed, setup, disp, camera, quad, photos, views,
     xs, ys = grid.coordinates()
     kinds = ["phase"] * (4 * F) + ["window", "black"]
     chunks = lambda shp: tuple(min(store.CHUNK, n) if i in (1, 2) else n for i, n in enumerate(shp))
-    lazy = {k: da.zeros(v, dtype=np.float32, chunks=chunks(v)) for k, v in shape.items()}
+    lazy = {k: da.zeros(v, dtype=bool if k == "clipped" else np.float32, chunks=chunks(v)) for k, v in shape.items()}
     return xr.Dataset(
         {
             "photos": (("photo", "y", "x", "channel"), lazy["photos"]),
             "spectrum": (("frequency", "y", "x", "channel", "part"), lazy["spectrum"]),
+            "clipped": (("frequency", "y", "x", "channel"), lazy["clipped"], {"threshold": store.CLIP_LEVEL}),
             "a_d": (("y", "x", "channel"), sample.a_d.astype(np.float32)),
             "a_s": (("y", "x", "channel"), sample.a_s.astype(np.float32)),
             "sigma": (("y", "x"), sample.sigma.astype(np.float32)),
