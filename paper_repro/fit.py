@@ -178,6 +178,7 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     if cfg.refit_fraction is None:
         return np.asarray(th)
     th, cost = np.array(th), np.array(cost)
+    frac = np.array(lm.data_fraction(jnp.asarray(th), data, pre))
 
     def blocks(todo, step):
         """``step(idx, sub_data, sub_pre) -> (theta, cost)`` on the pixels ``todo`` in fixed-size
@@ -186,10 +187,12 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
             part_idx = todo[i : i + REFIT_BLOCK]
             n = len(part_idx)
             idx = np.pad(part_idx, (0, REFIT_BLOCK - n), mode="edge")
-            t, c = step(idx, _take(data, idx), pre._replace(pixels=_take(pre.pixels, idx)))
+            sub_data, sub_pre = _take(data, idx), pre._replace(pixels=_take(pre.pixels, idx))
+            t, c = step(idx, sub_data, sub_pre)
+            f = np.asarray(lm.data_fraction(t, sub_data, sub_pre))[:n]
             t, c = np.asarray(t)[:n], np.asarray(c)[:n]
             keep = c < cost[part_idx]
-            th[part_idx[keep]], cost[part_idx[keep]] = t[keep], c[keep]
+            th[part_idx[keep]], cost[part_idx[keep]], frac[part_idx[keep]] = t[keep], c[keep], f[keep]
 
     def restarts(idx, sub_data, sub_pre):
         t0 = jnp.asarray(th[idx])
@@ -199,11 +202,8 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         pick = jnp.argmin(jnp.nan_to_num(jnp.stack([c for _, c in runs]), nan=jnp.inf), 0)  # per pixel, the first of the lowest
         return jnp.stack([t for t, _ in runs])[pick, jnp.arange(len(idx))], jnp.stack([c for _, c in runs])[pick, jnp.arange(len(idx))]
 
-    def unexplained():
-        return np.flatnonzero(np.asarray(lm.data_fraction(jnp.asarray(th), data, pre)) > cfg.refit_fraction)
-
-    blocks(unexplained(), restarts)
-    blocks(unexplained(), lambda idx, d, p: lm.lm_pixels(jnp.asarray(th[idx]), d, p, pri, iterations))  # the LM goes on
+    blocks(np.flatnonzero(frac > cfg.refit_fraction), restarts)
+    blocks(np.flatnonzero(frac > cfg.refit_fraction), lambda idx, d, p: lm.lm_pixels(jnp.asarray(th[idx]), d, p, pri, iterations))  # the LM goes on
     return th
 
 
