@@ -8,7 +8,8 @@
 #
 # This notebook puts the same three stages of this project next to them. The numbers come from
 # `make bench` (`figures/benchmark.json`: a 1024 x 1024 capture on this project's 2-core CPU,
-# compilation included), not from this run: timings are measured in the benchmark, side by
+# compilation included, as on a machine's first fit; a second run finds the compiled programs in
+# JAX's persistent cache), not from this run: timings are measured in the benchmark, side by
 # side, never in a notebook whose output is compared by nbval.
 
 # %%
@@ -65,6 +66,7 @@ for s in stages:
     print(f"{s:<12}{paper[s]:>11.0f}{ours[s]:>10.0f}")
 print(f"{'total':<12}{paper['total']:>11.0f}{t['total']:>10.0f}   (ours includes {ours['load']:.0f} s of loading)")
 print(f"peak memory {fit['peak_rss_gib']:.1f} GiB (goal {fit['goal_peak_rss_gib']:.0f}); total goal {fit['goal_total_s']:.0f} s")
+print(f"with the compiled programs already in the cache (every later fit): total {fit['warm']['timings_s']['total']:.0f} s")
 
 # %% [markdown]
 # ## The fits behind this run's figures
