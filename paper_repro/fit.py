@@ -199,8 +199,9 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         wide = lm.search_normals(t0, sub_data, sub_pre, pri, centre=start[idx, 8:10])
         runs = [lm.lm_pixels(c, sub_data, sub_pre, pri, iterations)
                 for c in (wide, lm.refine_normals(wide, sub_data, sub_pre, pri), lm.search_lobe(t0, sub_data, sub_pre, pri))]
-        pick = jnp.argmin(jnp.nan_to_num(jnp.stack([c for _, c in runs]), nan=jnp.inf), 0)  # per pixel, the first of the lowest
-        return jnp.stack([t for t, _ in runs])[pick, jnp.arange(len(idx))], jnp.stack([c for _, c in runs])[pick, jnp.arange(len(idx))]
+        ts, cs = jnp.stack([t for t, _ in runs]), jnp.stack([c for _, c in runs])
+        pick, cols = jnp.argmin(jnp.nan_to_num(cs, nan=jnp.inf), 0), jnp.arange(len(idx))  # per pixel, the first of the lowest
+        return ts[pick, cols], cs[pick, cols]
 
     blocks(np.flatnonzero(frac > cfg.refit_fraction), restarts)
     blocks(np.flatnonzero(frac > cfg.refit_fraction), lambda idx, d, p: lm.lm_pixels(jnp.asarray(th[idx]), d, p, pri, iterations))  # the LM goes on

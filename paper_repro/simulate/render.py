@@ -17,7 +17,7 @@ pixels). The integrand is split, by linearity, into
 * **narrow specular lobes**: each of the two mixture lobes on its own grid around the mirror
   point, laid out along the lobe's axes (through the Jacobian of the exact screen ->
   half-vector-plane map) to +-``local_radius`` standard deviations, against the continuous
-  pattern (see :func:`screen_radiance`). Accurate down to sigma = 0.004 (Blinn exponent 60 000),
+  pattern (see :func:`_local_sums`). Accurate down to sigma = 0.004 (Blinn exponent 60 000),
   except where a lobe straddles the screen's edge (first-order there; the window is 0.7%).
 
 None of this uses the analytic model's Gaussians: node placement only needs the mirror point.
@@ -171,20 +171,6 @@ def _shown(levels, display: Display):
     """Exposure-averaged radiance (relative to white) of grey levels in [0, 1]: rounded to 8 bits,
     then shown by the thresholded binary frames over the panel's black level (Sec. 4.2)."""
     return display.shown(jnp.round(levels * 255.0))
-
-
-def screen_radiance(x, photos: PhotoSet, display: Display):
-    """Relative radiance (full white = 1, before the angular profile) of every photo at screen
-    points ``x`` (..., 2): the continuous pattern above the panel's black level, zero off the screen.
-
-    This is what the local grids integrate: their nodes cannot resolve LCD pixel edges or the
-    level steps of 8-bit images shown through binary frames. Over a lobe a few pixels wide the
-    pixel grid only blurs by sinc(omega pixel / 2) = 0.9985 at omega = 57, and the level steps
-    (1/180 of white) average out; the global grid keeps both exactly (:func:`screen_weights`)."""
-    hx, hy = np.pi, np.pi / display.aspect
-    inside = (jnp.abs(x[..., 0]) <= hx) & (jnp.abs(x[..., 1]) <= hy)
-    lit = display.black_level + (1.0 - display.black_level) * _levels(x, photos, display.aspect)
-    return jnp.where(inside[..., None], lit, 0.0)
 
 
 # --- global grid with Catmull-Rom weights --------------------------------------------------
@@ -386,8 +372,14 @@ def _resolved_harmonics(nu, radius: float, n_nodes: int, n_max: int):
 
 def _local_sums(g, nodes, xs, A, photos: PhotoSet, display: Display, radius: float, n_max: int):
     r""":math:`\sum_n g_n S_j(x_n)` over a local grid (nodes (B, n^2, 2) = ``xs`` + A u) for every
-    photo j, with :math:`S_j` the continuous pattern of :func:`screen_radiance`: (B, n_photos).
-    The phase photos come from :func:`_phase_sums`."""
+    photo j: (B, n_photos). :math:`S_j` is the relative radiance (full white = 1, before the
+    angular profile) of the continuous pattern above the panel's black level, zero off the screen;
+    the phase photos come from :func:`_phase_sums`.
+
+    The local grids' nodes cannot resolve LCD pixel edges or the level steps of 8-bit images shown
+    through binary frames. Over a lobe a few pixels wide the pixel grid only blurs by
+    sinc(omega pixel / 2) = 0.9985 at omega = 57, and the level steps (1/180 of white) average
+    out; the global grid keeps both exactly (:func:`screen_weights`)."""
     B, N = g.shape
     hx, hy = np.pi, np.pi / display.aspect
     g = jnp.where((jnp.abs(nodes[..., 0]) <= hx) & (jnp.abs(nodes[..., 1]) <= hy), g, 0.0)
