@@ -27,7 +27,7 @@ import yaml
 
 from . import patterns
 from .setup import Setup
-from .store import CLIP_LEVEL, PHOTO_KINDS, SCHEMA_VERSION, clipped_measurements, photo_groups
+from .store import PHOTO_KINDS, SCHEMA_VERSION, clipped_measurements, clipped_variable, photo_groups
 
 SUFFIXES = (".exr", ".tif", ".tiff")
 
@@ -140,8 +140,7 @@ def import_capture(photo_dir, geometry_yaml) -> xr.Dataset:
         "source": str(photo_dir),
     }
     ds = xr.Dataset(data, coords=coords, attrs=attrs)
-    clipped = clipped_measurements(photos, photo_groups(ds))
-    return ds.assign(clipped=(("frequency", "y", "x", "channel"), clipped, {"threshold": CLIP_LEVEL}))
+    return ds.assign(clipped=clipped_variable(clipped_measurements(photos, photo_groups(ds))))
 
 
 def _coords(plan, freqs, u) -> dict:

@@ -25,9 +25,8 @@ Unknowns per pixel (Sec. 7), in this order (:data:`UNKNOWNS`): :math:`a_d` (RGB)
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 from functools import partial
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp

@@ -65,6 +65,14 @@ def photo_groups(ds: xr.Dataset, freq_index=None) -> list[np.ndarray]:
     return groups
 
 
+CLIPPED_DIMS = ("frequency", "y", "x", "channel")
+
+
+def clipped_variable(clipped, threshold: float = CLIP_LEVEL) -> tuple:
+    """The ``clipped`` variable of a capture Dataset: (dims, data, attrs with its threshold)."""
+    return CLIPPED_DIMS, clipped, {"threshold": threshold}
+
+
 def clipped_measurements(photos, groups, threshold: float = CLIP_LEVEL) -> np.ndarray:
     """(F, ..., 3) bool from photos (n_photos, ..., 3): any photo of each group at or above
     ``threshold``, i.e. a measurement that saturation corrupted."""
@@ -132,7 +140,7 @@ def validate_capture(ds: xr.Dataset) -> list[str]:
     """Problems with a capture Dataset (empty when valid)."""
     problems = header_problems(ds, "capture")
     simulated = any(v in ds for v in TRUTH_VARIABLES)
-    optional = {"calibration": ("y", "x", "channel"), "clipped": ("frequency", "y", "x", "channel")}
+    optional = {"calibration": ("y", "x", "channel"), "clipped": CLIPPED_DIMS}
     for name, dims in {**CAPTURE_VARIABLES, **(TRUTH_VARIABLES if simulated else {}), **optional}.items():
         if name not in ds:
             if name not in optional:

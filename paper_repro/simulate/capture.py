@@ -202,7 +202,7 @@ def _dataset(name, sample, size, seed, setup, disp, camera, quad, photos, views,
         {
             "photos": (("photo", "y", "x", "channel"), lazy["photos"]),
             "spectrum": (("frequency", "y", "x", "channel", "part"), lazy["spectrum"]),
-            "clipped": (("frequency", "y", "x", "channel"), lazy["clipped"], {"threshold": store.CLIP_LEVEL}),
+            "clipped": store.clipped_variable(lazy["clipped"]),
             "a_d": (("y", "x", "channel"), sample.a_d.astype(np.float32)),
             "a_s": (("y", "x", "channel"), sample.a_s.astype(np.float32)),
             "sigma": (("y", "x"), sample.sigma.astype(np.float32)),
