@@ -10,6 +10,8 @@ Subcommands:
 * ``paper-repro import PHOTO_DIR --geometry FILE.yaml --out STORE``: a real capture
   (:mod:`paper_repro.capture_io`); ``paper-repro export-photos STORE --out DIR`` the reverse.
 * ``paper-repro calibrate PAPER_STORE --out monitor.json``: the monitor calibration (App. A);
+* ``paper-repro calibrate --photo PHOTO.exr --aspect A --meters-per-unit M --out geometry.yaml``:
+  the geometric calibration (App. A), the ``setup`` for ``paper-repro import``;
   ``paper-repro fit STORE --monitor monitor.json --out RESULT`` the reconstruction (Sec. 7);
   ``paper-repro evaluate RESULT --truth STORE`` its accuracy (JSON); ``paper-repro export RESULT
   --out DIR`` its EXR textures.
@@ -127,13 +129,36 @@ def _data_summarize(args) -> int:
 
 
 def _calibrate(args) -> int:
+    if (args.store is None) == (args.photo is None):
+        raise ValueError("calibrate needs either a white-paper capture store (the monitor) or --photo (the geometry), not both")
+    out = _refuse_overwrite(args.out, args.overwrite)
+    if args.photo is not None:
+        return _calibrate_geometry(args, out)
     from .calibration import calibrate_monitor, save_emission
     from .store import open_capture
 
-    out = _refuse_overwrite(args.out, args.overwrite)
     emission, report = calibrate_monitor(open_capture(args.store), reference_albedo=args.reference_albedo, n_pixels=args.pixels)
     save_emission(emission, out, report)
     print(json.dumps(report, indent=1))
+    return 0
+
+
+def _calibrate_geometry(args, out: Path) -> int:
+    """App. A's geometric calibration from one perspective photo -> the ``setup`` of a geometry YAML."""
+    import yaml
+
+    from .capture_io import read_photo
+    from .geometry_calibration import calibrate_geometry
+    from .simulate.calibration_photo import CalibrationTarget, PinholeCamera
+
+    if args.aspect is None or args.meters_per_unit is None:
+        raise ValueError("calibrate --photo needs the screen's --aspect (width / height) and --meters-per-unit (width in metres / 2 pi)")
+    photo = read_photo(args.photo)
+    pinhole = PinholeCamera(width=photo.shape[1], height=photo.shape[0], focal=args.focal)
+    setup, report = calibrate_geometry(photo, pinhole, CalibrationTarget(), tuple(args.square), args.aspect, args.meters_per_unit)
+    d = setup.as_dict()
+    out.write_text(yaml.safe_dump({"setup": d}, sort_keys=False))
+    print(json.dumps({k: report[k] for k in ("rms_marker_px", "rms_square_px", "n_edge_points", "success")} | {"setup": d}, indent=1))
     return 0
 
 
@@ -218,11 +243,17 @@ def main(argv=None) -> int:
     u.add_argument("--data", default="data")
     u.add_argument("--size", type=int, default=128)
     u.set_defaults(func=_data_summarize)
-    c = sub.add_parser("calibrate", help="monitor calibration from a white-paper capture (App. A)")
-    c.add_argument("store", help="capture store of a sheet of white paper")
-    c.add_argument("--out", required=True, help="output JSON (monitor emission parameters)")
+    c = sub.add_parser("calibrate", help="App. A: the monitor from a white-paper capture, or the geometry from a calibration photo (--photo)")
+    c.add_argument("store", nargs="?", default=None, help="capture store of a sheet of white paper (monitor calibration)")
+    c.add_argument("--out", required=True, help="output: monitor JSON, or with --photo a geometry YAML (its 'setup' for paper-repro import)")
     c.add_argument("--reference-albedo", type=float, default=1.0, help="the sheet's albedo if known (default 1, as the paper)")
     c.add_argument("--pixels", type=int, default=400, help="evenly spaced pixels to fit (default 400)")
+    c.add_argument("--photo", default=None, help="perspective photo (linear EXR / 16-bit TIFF) of the white square in a mirror and the marker")
+    c.add_argument("--focal", type=float, default=450.0, help="the photo's focal length in pixels (default 450)")
+    c.add_argument("--square", type=float, nargs=3, default=(0.0, 0.0, 1.0), metavar=("X", "Y", "HALF"),
+                   help="the white square shown: centre and half side in screen units (default 0 0 1)")
+    c.add_argument("--aspect", type=float, default=None, help="screen width / height (with --photo)")
+    c.add_argument("--meters-per-unit", type=float, default=None, help="screen width in metres / 2 pi (with --photo)")
     c.add_argument("--overwrite", action="store_true")
     c.set_defaults(func=_calibrate)
     f = sub.add_parser("fit", help="reconstruct SVBRDF maps from a capture store (Sec. 7)")

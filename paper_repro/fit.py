@@ -114,9 +114,10 @@ def downsample(m: Measurements, width: int) -> Measurements:
 
 
 def data_vectors(Z, mask) -> np.ndarray:
-    """Real data vectors (..., 2 F 3) for the upsampling (masked entries set to zero)."""
-    Z = np.where(mask, Z, 0)
-    return np.concatenate([Z.real, Z.imag], axis=-1).reshape(Z.shape[:-2] + (-1,)).astype(np.float32)
+    """Real data vectors (..., F 3 2) for the upsampling: the spectra (..., F, 3) complex64 read as
+    (real, imaginary) pairs, masked entries set to zero (one pass, no complex temporaries)."""
+    pairs = np.asarray(Z, np.complex64).view(np.float32).reshape(Z.shape + (2,))
+    return np.where(mask[..., None], pairs, np.float32(0)).reshape(Z.shape[:-2] + (-1,))
 
 
 def _pre(m: Measurements, emission: MonitorEmission) -> model.Precomputed:

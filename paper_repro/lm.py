@@ -116,16 +116,36 @@ def pixel_costs(theta, data: Data, pre: model.Precomputed, pri: Priors):
 
 
 def normal_equations(theta, data: Data, pre: model.Precomputed, pri: Priors):
-    """Per-pixel cost (P,), half-gradient g (P, 10) and Gauss-Newton matrix H (P, 10, 10)."""
-    Zp, J = model._assemble(theta, model._geometric_jacobian(theta, pre))  # (P,F,3), (P,F,3,10)
-    r = Zp - data.Z
-    cost = jnp.sum(data.w * (r.real**2 + r.imag**2), axis=(1, 2)) + jnp.sum((theta - pri.mu) ** 2 * pri.inv_var, -1)
-    wJ = data.w[..., None] * J
-    g = jnp.einsum("pfcu,pfc->pu", wJ.real, r.real) + jnp.einsum("pfcu,pfc->pu", wJ.imag, r.imag)
-    H = jnp.einsum("pfcu,pfcv->puv", wJ.real, J.real) + jnp.einsum("pfcu,pfcv->puv", wJ.imag, J.imag)
-    g = g + (theta - pri.mu) * pri.inv_var
-    H = H + jnp.diag(pri.inv_var)
-    return cost, g, H
+    r"""Per-pixel cost (P,), half-gradient g (P, 10) and Gauss-Newton matrix
+    :math:`H = J^\top W J + \mathrm{diag}(\nu^{-2})` (P, 10, 10).
+
+    Built from the compact Jacobian (:class:`paper_repro.model.GeometricJacobian`) without forming
+    J (P, F, 3, 10): channel c predicts :math:`a_{d,c} D + a_{s,c} S`, so its derivatives are the
+    six functions of frequency :math:`B_c = (D,\ S,\ a_{d,c}\,\partial_q D + a_{s,c}\,\partial_q S)`,
+    and H holds their weighted inner products
+    :math:`\langle B_u, B_v\rangle_c = \sum_f w_{fc}\,\mathrm{Re}(\bar B_u B_v)`: the albedo
+    blocks are diagonal in c, the blocks of q = (log sigma, log(gamma-1), n_x, n_y) sum over c."""
+    gj = model._geometric_jacobian(theta, pre)
+    a_d, a_s = theta[:, model.A_D, None], theta[:, model.A_S, None]  # (P, 3, 1)
+    D, S = gj.D[:, None], gj.S[:, None]  # (P, 1, F): channel-major, frequencies last
+    w = jnp.swapaxes(data.w, 1, 2)  # (P, 3, F)
+    r = a_d * D + a_s * S - jnp.swapaxes(data.Z, 1, 2)
+    cost = jnp.sum(w * (r.real**2 + r.imag**2), axis=(1, 2)) + jnp.sum((theta - pri.mu) ** 2 * pri.inv_var, -1)
+    B = [jnp.broadcast_to(D, r.shape), jnp.broadcast_to(S, r.shape)]
+    B += [a_d * gj.dD[:, None, :, u] + a_s * gj.dS[:, None, :, u] for u in range(4)]
+    dot = lambda x, y: jnp.sum(w * (x.real * y.real + x.imag * y.imag), -1)  # (P, 3)
+    G = {(u, v): dot(B[u], B[v]) for u in range(6) for v in range(u, 6)}
+    G.update({(v, u): G[u, v] for u, v in list(G)})
+    diag3 = lambda x: x[:, :, None] * jnp.eye(3, dtype=x.dtype)  # (P, 3) -> (P, 3, 3)
+    Hdq = jnp.stack([G[0, 2 + u] for u in range(4)], -1)  # (P, 3, 4)
+    Hsq = jnp.stack([G[1, 2 + u] for u in range(4)], -1)
+    Hqq = jnp.stack([jnp.stack([G[2 + u, 2 + v].sum(1) for v in range(4)], -1) for u in range(4)], -2)  # (P, 4, 4)
+    H = jnp.concatenate([jnp.concatenate([diag3(G[0, 0]), diag3(G[0, 1]), Hdq], -1),
+                         jnp.concatenate([diag3(G[0, 1]), diag3(G[1, 1]), Hsq], -1),
+                         jnp.concatenate([jnp.swapaxes(Hdq, 1, 2), jnp.swapaxes(Hsq, 1, 2), Hqq], -1)], 1)
+    gr = [dot(b, r) for b in B]
+    g = jnp.concatenate([gr[0], gr[1], jnp.stack([gr[2 + u].sum(1) for u in range(4)], -1)], -1)
+    return cost, g + (theta - pri.mu) * pri.inv_var, H + jnp.diag(pri.inv_var)
 
 
 def _damped(H, lam):
@@ -225,24 +245,52 @@ def lm_coupled(theta, data: Data, pre: model.Precomputed, pri: Priors, smooth: p
     return theta, cost
 
 
-def best_albedos(q, data: Data, pre: model.Precomputed, pri: Priors):
-    """For fixed non-linear unknowns ``q`` (P, 4) the model is linear in the albedos: the best
+class Moments(NamedTuple):
+    """What :func:`best_albedos` needs of the data, whatever the candidate lobe: per pixel the
+    weights and weighted spectra stacked as ``M`` (P, F, 9) = (w, w Re Z, w Im Z) per channel,
+    and the weighted data energy ``zz`` (P,) = sum w |Z|^2."""
+
+    M: jnp.ndarray
+    zz: jnp.ndarray
+
+    @classmethod
+    def of(cls, data: Data) -> "Moments":
+        M = jnp.concatenate([data.w, data.w * data.Z.real, data.w * data.Z.imag], -1)
+        return cls(M, jnp.sum(data.w * (data.Z.real**2 + data.Z.imag**2), axis=(1, 2)))
+
+
+def best_albedos(q, data: Data, pre: model.Precomputed, pri: Priors, moments: Moments | None = None):
+    r"""For fixed non-linear unknowns ``q`` (P, 4) the model is linear in the albedos: the best
     non-negative (a_d, a_s) per channel under the data and point priors, and the cost.
-    Returns theta (P, 10) and its per-pixel cost (P,)."""
+    Returns theta (P, 10) and its per-pixel cost (P,).
+
+    Per channel c the normal equations need the weighted inner products of the geometric spectra
+    D, S (Eq. 11-12) with each other and with the data, :math:`\langle D, D\rangle_c`,
+    :math:`\langle D, S\rangle_c`, :math:`\langle S, S\rangle_c`, :math:`\langle D, Z\rangle_c`,
+    :math:`\langle S, Z\rangle_c` (:math:`\langle x, y\rangle_c = \sum_f w_{fc}\,\mathrm{Re}(\bar x_f y_f)`),
+    all of them one small product with the data's :class:`Moments` (pass them to reuse them over
+    many candidates); the cost follows from the same products,
+    :math:`\sum_c a_d^2\langle D,D\rangle + 2 a_d a_s\langle D,S\rangle + a_s^2\langle S,S\rangle
+    - 2 a_d\langle D,Z\rangle - 2 a_s\langle S,Z\rangle + \langle Z,Z\rangle`, without a
+    second evaluation of the spectra."""
+    mom = Moments.of(data) if moments is None else moments
     D, S = model._geometric_spectra(q, pre.pixels, pre.frame)  # (P, F)
-    w = data.w  # (P, F, 3)
-    dot = lambda a, b: jnp.einsum("pfc,pf->pc", w, (jnp.conj(a) * b).real)
+    V = jnp.stack([D.real**2 + D.imag**2, D.real * S.real + D.imag * S.imag, S.real**2 + S.imag**2, D.real, D.imag, S.real, S.imag], -2)
+    R = jnp.einsum("pkf,pfj->pkj", V, mom.M)  # (P, 7, 9)
+    dd, ds, ss = R[:, 0, 0:3], R[:, 1, 0:3], R[:, 2, 0:3]
+    dz, sz = R[:, 3, 3:6] + R[:, 4, 6:9], R[:, 5, 3:6] + R[:, 6, 6:9]
     i_d, i_s = pri.inv_var[0], pri.inv_var[3]
-    A11, A12, A22 = dot(D, D) + i_d, dot(D, S), dot(S, S) + i_s
-    b1 = jnp.einsum("pfc->pc", w * (jnp.conj(D)[..., None] * data.Z).real) + pri.mu[0] * i_d
-    b2 = jnp.einsum("pfc->pc", w * (jnp.conj(S)[..., None] * data.Z).real) + pri.mu[3] * i_s
+    A11, A12, A22 = dd + i_d, ds, ss + i_s
+    b1, b2 = dz + pri.mu[0] * i_d, sz + pri.mu[3] * i_s
     det = A11 * A22 - A12**2
     a_d, a_s = (A22 * b1 - A12 * b2) / det, (A11 * b2 - A12 * b1) / det
     # the non-negative solution: if one is negative, the other alone
     only_d, only_s = jnp.maximum(b1 / A11, 0.0), jnp.maximum(b2 / A22, 0.0)
     a_d, a_s = jnp.where(a_s < 0, only_d, jnp.where(a_d < 0, 0.0, a_d)), jnp.where(a_s < 0, 0.0, jnp.where(a_d < 0, only_s, a_s))
     theta = project(jnp.concatenate([a_d, a_s, q], -1))
-    return theta, pixel_costs(theta, data, pre, pri)
+    a_d, a_s = theta[:, model.A_D], theta[:, model.A_S]
+    data_cost = jnp.sum(a_d**2 * dd + 2 * a_d * a_s * ds + a_s**2 * ss - 2 * (a_d * dz + a_s * sz), -1) + mom.zz
+    return theta, data_cost + jnp.sum((theta - pri.mu) ** 2 * pri.inv_var, -1)
 
 
 def _at_frequencies(data: Data, pre: model.Precomputed, keep) -> tuple[Data, model.Precomputed]:
@@ -267,24 +315,22 @@ def search_normals(theta, data: Data, pre: model.Precomputed, pri: Priors, centr
     return _search_normals(theta, data, pre, pri, centre, radius, steps, sigma)
 
 
-@partial(jax.jit, static_argnames=("steps",))
-def _search_normals(theta, low_data: Data, pre: model.Precomputed, pri: Priors, centre, radius, steps: int, sigma):
+@partial(jax.jit, static_argnames=("steps", "batch"))
+def _search_normals(theta, low_data: Data, pre: model.Precomputed, pri: Priors, centre, radius, steps: int, sigma, batch: int = 32):
     u = jnp.linspace(-radius, radius, steps)
-    offs = jnp.stack(jnp.meshgrid(u, u), -1).reshape(-1, 2)
+    offs = jnp.concatenate([jnp.zeros((1, 2)), jnp.stack(jnp.meshgrid(u, u), -1).reshape(-1, 2)]).astype(theta.dtype)  # the centre first
     log_s = jnp.full(theta.shape[:1] + (1,), jnp.log(sigma), theta.dtype)
     centre = theta[:, 8:10] if centre is None else jnp.asarray(centre, theta.dtype)
 
-    def body(state, o):
-        best, cost = state
-        n = jnp.clip(centre + o, BOUNDS[model.N_X][0], BOUNDS[model.N_X][1])
-        cand, c = best_albedos(jnp.concatenate([log_s, theta[:, 7:8], n], -1), low_data, pre, pri)
-        better = c < cost
-        return (jnp.where(better[:, None], cand, best).astype(best.dtype), jnp.where(better, c, cost).astype(cost.dtype)), None
+    mom = Moments.of(low_data)
 
-    init = best_albedos(jnp.concatenate([log_s, theta[:, 7:8], centre], -1), low_data, pre, pri)
-    init = (init[0].astype(theta.dtype), init[1])
-    (best, _), _ = jax.lax.scan(body, init, offs)
-    return best
+    def candidate(o):  # the normal centre + o with its best albedos: theta (P, 10), cost (P,)
+        n = jnp.clip(centre + o, BOUNDS[model.N_X][0], BOUNDS[model.N_X][1])
+        return best_albedos(jnp.concatenate([log_s, theta[:, 7:8], n], -1), low_data, pre, pri, mom)
+
+    cands, costs = jax.lax.map(candidate, offs, batch_size=batch)  # (C, P, 10), (C, P), ``batch`` candidates vectorised
+    pick = jnp.argmin(jnp.nan_to_num(costs, nan=jnp.inf), 0)  # per pixel, the first of the lowest
+    return cands[pick, jnp.arange(theta.shape[0])].astype(theta.dtype)
 
 
 @jax.jit
@@ -319,11 +365,11 @@ def search_lobe(theta, data: Data, pre: model.Precomputed, pri: Priors, sigma_fa
     plastic) their sigma and kurtosis, and from there the steps find the near-degenerate trade of
     a narrower lobe for more diffuse albedo instead of the wider lobe (measured on PYNCHON's
     scuffs: cost 9e6 -> 4e4 after the search and four LM steps, the truth's own cost)."""
-    best, cost = theta, pixel_costs(theta, data, pre, pri)
+    best, cost, mom = theta, pixel_costs(theta, data, pre, pri), Moments.of(data)
     for f in sigma_factors:
         for g in log_gamma_m1:
             q = theta[:, 6:10].at[:, 0].add(jnp.log(f)).at[:, 1].set(g)
-            cand, c = best_albedos(q, data, pre, pri)
+            cand, c = best_albedos(q, data, pre, pri, mom)
             better = c < cost
             best, cost = jnp.where(better[:, None], cand.astype(best.dtype), best), jnp.where(better, c, cost)
     return best

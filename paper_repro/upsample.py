@@ -300,14 +300,16 @@ def _solve_chunk(Zl, Ul, vl, idx, zh, vh, lam, basis, dist2, *, iterations: int,
     rho = ADMM_RHO * mdiag
     Qm = Q * vv + eye * (1.0 - v)[:, :, None]
     Minv = jnp.linalg.inv(Qm + rho[:, None, None] * eye)
+    Minv = 0.5 * (Minv + jnp.swapaxes(Minv, 1, 2))  # symmetric, as (Q + rho I)^-1 is
     rho = rho[:, None, None]
     mask = v[:, None, :]
 
     def body(_, state):
         z, u = state
-        # batched 25x25 mat-vec written as multiply-and-reduce: XLA:CPU fuses it into one loop,
-        # about twice as fast as the equivalent batched dot_general (einsum)
-        x = jnp.sum(Minv[:, None, :, :] * (c + rho * (z - u))[:, :, None, :], axis=-1)
+        # batched 25x25 mat-vec written as multiply-and-reduce over the matrix's rows (Minv is
+        # symmetric): XLA:CPU fuses it into one loop with the weights contiguous, about 3.5 times
+        # as fast as the batched dot_general (einsum) and 1.8 times the reduction along the columns
+        x = jnp.sum(Minv[:, None, :, :] * (c + rho * (z - u))[:, :, :, None], axis=-2)
         xr = ADMM_ALPHA * x + (1.0 - ADMM_ALPHA) * z
         z_new = jnp.maximum(xr + u, 0.0) * mask
         return z_new, u + xr - z_new

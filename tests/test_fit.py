@@ -68,6 +68,26 @@ def synthetic(model_spectra):
     return pre, theta, Z
 
 
+def test_normal_equations_equal_the_full_jacobians(synthetic):
+    """The Gauss-Newton system assembled from the compact Jacobian equals J^T W J and J^T W r of
+    the full Jacobian (P, F, 3, 10), with the point priors added, and the cost is the objective."""
+    pre, theta, Z = synthetic
+    rng = np.random.default_rng(3)
+    th = jnp.asarray(theta + rng.normal(0, 0.02, theta.shape), pre.frame.omega.dtype)
+    data = lm.make_data(Z, rng.uniform(size=Z.shape) > 0.1, scale=rng.uniform(0.5, 2, Z.shape[0]))
+    pri = lm.Priors.of()
+    cost, g, H = lm.normal_equations(th, data, pre, pri)
+    Zp, J = model.spectrum_and_jacobian(th, pre)
+    w = np.asarray(data.w)[..., None]
+    r = np.asarray(Zp - data.Z)
+    Jn = np.asarray(J)
+    H_full = np.einsum("pfcu,pfcv->puv", w * Jn.real, Jn.real) + np.einsum("pfcu,pfcv->puv", w * Jn.imag, Jn.imag) + np.diag(np.asarray(pri.inv_var))
+    g_full = np.einsum("pfcu,pfc->pu", w * Jn.real, r.real) + np.einsum("pfcu,pfc->pu", w * Jn.imag, r.imag) + (np.asarray(th) - np.asarray(pri.mu)) * np.asarray(pri.inv_var)
+    np.testing.assert_allclose(np.asarray(H), H_full, rtol=1e-4, atol=1e-6 * np.abs(H_full).max())
+    np.testing.assert_allclose(np.asarray(g), g_full, rtol=1e-4, atol=1e-6 * np.abs(g_full).max())
+    np.testing.assert_allclose(np.asarray(cost), np.asarray(lm.pixel_costs(th, data, pre, pri)), rtol=1e-4)  # float32 data
+
+
 def test_best_albedos_are_exact_for_the_true_lobe(synthetic):
     pre, theta, Z = synthetic
     weak = lm.Priors(jnp.zeros(10), jnp.full(10, 1e-8))

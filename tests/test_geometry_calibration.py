@@ -134,3 +134,33 @@ def test_bad_input(photos):
     cut = cp.render_calibration_photo(true, disp, Camera(), PIN, np.random.default_rng(7), target=small, supersample=3, edge_supersample=3)
     with pytest.raises(ValueError, match="not fully visible in the mirror"):
         gc.calibrate_geometry(cut, PIN, small, cp.SCREEN_SQUARE, true.aspect, true.meters_per_unit)
+
+
+def test_cli_calibrate_photo_writes_the_import_geometry(photos, tmp_path, capsys):
+    """``paper-repro calibrate --photo`` on an EXR of the calibration photo writes the geometry
+    YAML's ``setup`` (what ``paper-repro import`` reads) within the accuracy of the library call;
+    it refuses to overwrite, and says what is missing."""
+    import yaml
+
+    from paper_repro import cli
+    from paper_repro.capture_io import write_exr
+    from paper_repro.setup import Setup
+
+    true, _, photo = photos["perturbed"]
+    exr, out = tmp_path / "calibration.exr", tmp_path / "geometry.yaml"
+    write_exr(exr, photo)
+    args = ["calibrate", "--photo", str(exr), "--focal", str(PIN.focal), "--aspect", str(true.aspect),
+            "--meters-per-unit", str(true.meters_per_unit), "--out", str(out)]
+    assert cli.main(args) == 0
+    est = Setup.from_dict(yaml.safe_load(out.read_text())["setup"])
+    assert np.linalg.norm(est.E - true.E) / np.linalg.norm(true.E) < 0.01
+    assert angle_deg(est.screen_normal, true.screen_normal) < 0.5
+    assert est.aspect == true.aspect and est.meters_per_unit == true.meters_per_unit
+    capsys.readouterr()
+    before = out.read_text()
+    assert cli.main(args) == 2 and out.read_text() == before  # exists: not overwritten
+    assert "exists" in capsys.readouterr().err
+    assert cli.main(["calibrate", "--photo", str(exr), "--out", str(tmp_path / "g2.yaml")]) == 2
+    assert "--aspect" in capsys.readouterr().err
+    assert cli.main(["calibrate", "--out", str(tmp_path / "g3.yaml")]) == 2
+    assert "either" in capsys.readouterr().err
