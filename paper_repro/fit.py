@@ -41,7 +41,7 @@ class FitConfig:
     initial: InitialGuess = field(default_factory=InitialGuess)
     upsample_window: int = 5  # Sec. 7.2
     cg_iterations: int = 60
-    chunk: int = 16384  # pixels per jitted call in the per-pixel stage
+    chunk: int = 16384  # pixels per band of the per-pixel stage (one dask task, saved for resuming)
     saturation: float = store.CLIP_LEVEL  # photo values at or above this count as clipped
     refit_fraction: float | None = 0.02  # per-pixel stage: search normals where more data is unexplained
 
@@ -152,8 +152,9 @@ def fit_coupled(m: Measurements, theta, iterations: int, emission: MonitorEmissi
     return np.asarray(th), float(cost)
 
 
-REFIT_BLOCK = 1024
-"""Pixels per call of the per-pixel stage's normal search (padded: one compiled shape)."""
+BLOCK = 1024
+"""Pixels per call of the per-pixel stage (padded: one compiled shape; small blocks also keep the
+LM's arrays in cache, faster than one call per band)."""
 
 
 def _take(tree, idx):
@@ -174,20 +175,16 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     part = Measurements(m.Z[rows], m.mask[rows], m.points[rows], m.frequencies, m.setup)
     pre = _pre(part, emission)
     data, pri = _data(part, pre, cfg), lm.Priors.of(cfg.point_priors)
-    start = jnp.asarray(theta, jnp.float32)
-    th, cost = lm.lm_pixels(start, data, pre, pri, iterations)
-    if cfg.refit_fraction is None:
-        return np.asarray(th)
-    th, cost = np.array(th), np.array(cost)
-    frac = np.array(lm.data_fraction(jnp.asarray(th), data, pre))
+    start = np.asarray(theta, np.float32)
+    th, cost, frac = start.copy(), np.full(len(start), np.inf, np.float32), np.full(len(start), np.inf, np.float32)
 
     def blocks(todo, step):
-        """``step(idx, sub_data, sub_pre) -> (theta, cost)`` on the pixels ``todo`` in fixed-size
-        blocks (padded: one compiled shape); keeps what lowers a pixel's cost."""
-        for i in range(0, len(todo), REFIT_BLOCK):
-            part_idx = todo[i : i + REFIT_BLOCK]
+        """``step(idx, sub_data, sub_pre) -> (theta, cost)`` on the pixels ``todo`` in blocks of
+        :data:`BLOCK` (the last padded); keeps what lowers a pixel's cost."""
+        for i in range(0, len(todo), BLOCK):
+            part_idx = todo[i : i + BLOCK]
             n = len(part_idx)
-            idx = np.pad(part_idx, (0, REFIT_BLOCK - n), mode="edge")
+            idx = np.pad(part_idx, (0, BLOCK - n), mode="edge")
             sub_data, sub_pre = _take(data, idx), pre._replace(pixels=_take(pre.pixels, idx))
             t, c = step(idx, sub_data, sub_pre)
             f = np.asarray(lm.data_fraction(t, sub_data, sub_pre))[:n]
@@ -204,8 +201,11 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         pick, cols = jnp.argmin(jnp.nan_to_num(cs, nan=jnp.inf), 0), jnp.arange(len(idx))  # per pixel, the first of the lowest
         return ts[pick, cols], cs[pick, cols]
 
-    blocks(np.flatnonzero(frac > cfg.refit_fraction), restarts)
-    blocks(np.flatnonzero(frac > cfg.refit_fraction), lambda idx, d, p: lm.lm_pixels(jnp.asarray(th[idx]), d, p, pri, iterations))  # the LM goes on
+    lm_steps = lambda idx, d, p: lm.lm_pixels(jnp.asarray(th[idx]), d, p, pri, iterations)
+    blocks(np.arange(len(start)), lm_steps)
+    if cfg.refit_fraction is not None:
+        blocks(np.flatnonzero(frac > cfg.refit_fraction), restarts)
+        blocks(np.flatnonzero(frac > cfg.refit_fraction), lm_steps)  # the LM goes on
     return th
 
 

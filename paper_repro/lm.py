@@ -365,11 +365,14 @@ def search_lobe(theta, data: Data, pre: model.Precomputed, pri: Priors, sigma_fa
     plastic) their sigma and kurtosis, and from there the steps find the near-degenerate trade of
     a narrower lobe for more diffuse albedo instead of the wider lobe (measured on PYNCHON's
     scuffs: cost 9e6 -> 4e4 after the search and four LM steps, the truth's own cost)."""
-    best, cost, mom = theta, pixel_costs(theta, data, pre, pri), Moments.of(data)
-    for f in sigma_factors:
-        for g in log_gamma_m1:
-            q = theta[:, 6:10].at[:, 0].add(jnp.log(f)).at[:, 1].set(g)
-            cand, c = best_albedos(q, data, pre, pri, mom)
-            better = c < cost
-            best, cost = jnp.where(better[:, None], cand.astype(best.dtype), best), jnp.where(better, c, cost)
-    return best
+    mom = Moments.of(data)
+    grid = jnp.stack([g.ravel() for g in jnp.meshgrid(jnp.log(jnp.asarray(sigma_factors)), jnp.asarray(log_gamma_m1), indexing="ij")], -1)
+
+    def candidate(sg):  # (log sigma shift, log(gamma - 1)) -> theta (P, 10), cost (P,)
+        return best_albedos(theta[:, 6:10].at[:, 0].add(sg[0]).at[:, 1].set(sg[1]), data, pre, pri, mom)
+
+    cands, costs = jax.vmap(candidate)(grid.astype(theta.dtype))  # (C, P, 10), (C, P)
+    cands = jnp.concatenate([theta[None], cands.astype(theta.dtype)])
+    costs = jnp.concatenate([pixel_costs(theta, data, pre, pri)[None], costs])
+    pick = jnp.argmin(jnp.nan_to_num(costs, nan=jnp.inf), 0)  # the first of the lowest: theta itself on ties
+    return cands[pick, jnp.arange(theta.shape[0])]
