@@ -153,8 +153,8 @@ def fit_coupled(m: Measurements, theta, iterations: int, emission: MonitorEmissi
 
 
 BLOCK = 1024
-"""Pixels per call of the per-pixel stage (padded: one compiled shape; small blocks also keep the
-LM's arrays in cache, faster than one call per band)."""
+"""Pixels per call of the per-pixel stage (padded: one compiled shape for the LM, the searches and
+the refit; measured as fast as one call per band of 16384 pixels)."""
 
 
 def _take(tree, idx):

@@ -307,7 +307,7 @@ def _solve_chunk(Zl, Ul, vl, idx, zh, vh, lam, basis, dist2, *, iterations: int,
     def body(_, state):
         z, u = state
         # batched 25x25 mat-vec written as multiply-and-reduce over the matrix's rows (Minv is
-        # symmetric): XLA:CPU fuses it into one loop with the weights contiguous, about 3.5 times
+        # symmetric): XLA:CPU fuses it into one loop with the weights contiguous, about 3 times
         # as fast as the batched dot_general (einsum) and 1.8 times the reduction along the columns
         x = jnp.sum(Minv[:, None, :, :] * (c + rho * (z - u))[:, :, :, None], axis=-2)
         xr = ADMM_ALPHA * x + (1.0 - ADMM_ALPHA) * z
