@@ -23,7 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
-from . import fresnel, lm, model, priors, store, upsample
+from . import blocks, fresnel, lm, model, priors, store, upsample
 from .emission import MonitorEmission
 from .initial import InitialGuess, initial_theta
 from .setup import Setup
@@ -106,11 +106,11 @@ def downsample(m: Measurements, width: int) -> Measurements:
     if N % width:
         raise ValueError(f"the data resolution {N} is not a multiple of the stage width {width}")
     f = N // width
-    blocks = lambda a: a.reshape(width, f, width, f, *a.shape[2:])
-    w = blocks(m.mask.astype(np.float32))
+    tiles = lambda a: a.reshape(width, f, width, f, *a.shape[2:])
+    w = tiles(m.mask.astype(np.float32))
     n = w.sum((1, 3))
-    Z = (blocks(m.Z) * w).sum((1, 3)) / np.maximum(n, 1)
-    return Measurements(Z.astype(np.complex64), n >= 0.5 * f * f, blocks(m.points).mean((1, 3)), m.frequencies, m.setup)
+    Z = (tiles(m.Z) * w).sum((1, 3)) / np.maximum(n, 1)
+    return Measurements(Z.astype(np.complex64), n >= 0.5 * f * f, tiles(m.points).mean((1, 3)), m.frequencies, m.setup)
 
 
 def data_vectors(Z, mask) -> np.ndarray:
@@ -136,8 +136,8 @@ def smoothness(m: Measurements, pre: model.Precomputed, cfg: FitConfig) -> prior
     base = model.pack(np.zeros(3), np.zeros(3), cfg.initial.sigma0, cfg.initial.gamma0, np.zeros(2)).astype(np.float32)
     dif, spec = base.copy(), base.copy()
     dif[model.A_D], spec[model.A_S] = 1.0, 1.0
-    P = pre.n_pixels
-    pred = lambda th: np.asarray(model.spectrum(jnp.tile(th, (P, 1)), pre))[:, j0, 0].real.reshape(w, w)
+    dc_of = lambda th, px: model._spectrum(jnp.tile(th, (blocks.BLOCK, 1)), pre._replace(pixels=px))[:, j0, 0].real
+    pred = lambda th: blocks.map_blocks(lambda px: dc_of(th, px), pre.pixels).reshape(w, w)
     dc = m.Z[:, :, j0].real
     wx, wy = priors.albedo_weights(dc, np.maximum(pred(dif), 1e-12), np.maximum(pred(spec), 1e-12), cfg.smoothness)
     return priors.stage_smoothness(wx, wy, w, cfg.smoothness)
@@ -150,16 +150,6 @@ def fit_coupled(m: Measurements, theta, iterations: int, emission: MonitorEmissi
     th, cost = lm.lm_coupled(jnp.asarray(theta, jnp.float32), _data(m, pre, cfg), pre, lm.Priors.of(cfg.point_priors),
                              smoothness(m, pre, cfg), (w, w), iterations, cfg.cg_iterations)
     return np.asarray(th), float(cost)
-
-
-BLOCK = 1024
-"""Pixels per call of the per-pixel stage (padded: one compiled shape for the LM, the searches and
-the refit; measured as fast as one call per band of 16384 pixels)."""
-
-
-def _take(tree, idx):
-    """Rows ``idx`` of every array of a pytree (gathered by numpy: no compilation per shape)."""
-    return jax.tree.map(lambda v: jnp.asarray(np.asarray(v)[idx]), tree)
 
 
 def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmission, cfg: FitConfig, rows=None):
@@ -178,14 +168,14 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     start = np.asarray(theta, np.float32)
     th, cost, frac = start.copy(), np.full(len(start), np.inf, np.float32), np.full(len(start), np.inf, np.float32)
 
-    def blocks(todo, step):
+    def in_blocks(todo, step):
         """``step(idx, sub_data, sub_pre) -> (theta, cost)`` on the pixels ``todo`` in blocks of
-        :data:`BLOCK` (the last padded); keeps what lowers a pixel's cost."""
-        for i in range(0, len(todo), BLOCK):
-            part_idx = todo[i : i + BLOCK]
+        :data:`paper_repro.blocks.BLOCK` (the last padded); keeps what lowers a pixel's cost."""
+        for i in range(0, len(todo), blocks.BLOCK):
+            part_idx = todo[i : i + blocks.BLOCK]
             n = len(part_idx)
-            idx = np.pad(part_idx, (0, BLOCK - n), mode="edge")
-            sub_data, sub_pre = _take(data, idx), pre._replace(pixels=_take(pre.pixels, idx))
+            idx = blocks.padded(part_idx)
+            sub_data, sub_pre = blocks.take(data, idx), pre._replace(pixels=blocks.take(pre.pixels, idx))
             t, c = step(idx, sub_data, sub_pre)
             f = np.asarray(lm.data_fraction(t, sub_data, sub_pre))[:n]
             t, c = np.asarray(t)[:n], np.asarray(c)[:n]
@@ -202,10 +192,10 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         return ts[pick, cols], cs[pick, cols]
 
     lm_steps = lambda idx, d, p: lm.lm_pixels(jnp.asarray(th[idx]), d, p, pri, iterations)
-    blocks(np.arange(len(start)), lm_steps)
+    in_blocks(np.arange(len(start)), lm_steps)
     if cfg.refit_fraction is not None:
-        blocks(np.flatnonzero(frac > cfg.refit_fraction), restarts)
-        blocks(np.flatnonzero(frac > cfg.refit_fraction), lm_steps)  # the LM goes on
+        in_blocks(np.flatnonzero(frac > cfg.refit_fraction), restarts)
+        in_blocks(np.flatnonzero(frac > cfg.refit_fraction), lm_steps)  # the LM goes on
     return th
 
 

@@ -27,7 +27,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import model, priors
+from . import blocks, model, priors
 
 DATA_WEIGHT = 160.0
 """Weight of the data residuals relative to the priors (App. E)."""
@@ -211,38 +211,59 @@ def _pcg(apply_A, b, apply_Minv, iterations: int):
     return x
 
 
-@partial(jax.jit, static_argnames=("shape", "iterations", "cg_iterations"))
+_block_equations = jax.jit(normal_equations)
+_block_costs = jax.jit(pixel_costs)
+
+
 def lm_coupled(theta, data: Data, pre: model.Precomputed, pri: Priors, smooth: priors.Smoothness, shape: tuple,
                iterations: int, cg_iterations: int = 60, lam0: float = 1e-2):
     """``iterations`` LM steps on an image of pixels (``shape`` = (h, w), theta (h*w, 10)) with the
     spatial priors ``smooth`` (Sec. 7.1): the coupled low-resolution stages. The damped system is
     solved matrix-free by conjugate gradients, preconditioned by the exact inverse of each
-    pixel's 10 x 10 diagonal block. Returns (theta, total cost)."""
+    pixel's 10 x 10 diagonal block. A step is kept if it lowers the total cost (then lambda / 3),
+    else lambda x 4. Returns (theta, total cost).
+
+    The per-pixel parts (normal equations, costs) run in :mod:`paper_repro.blocks` of pixels,
+    compiled once for every stage; only the coupled solve (:func:`_coupled_step`) is compiled
+    per image shape."""
+    theta = np.asarray(theta)
+    P = theta.shape[0]
+    parts = blocks.split((data, pre.pixels))
+    per_block = lambda f, th: blocks.join([f(t, d, pre._replace(pixels=px), pri) for t, (d, px) in zip(blocks.split(th), parts)], P)
+    total = lambda th, smooth_cost: float(np.sum(per_block(_block_costs, th), dtype=np.float64)) + float(smooth_cost)
+    cost, lam = total(theta, _smoothness_cost(theta, smooth, shape)), float(lam0)
+    for _ in range(iterations):
+        _, g, H = per_block(_block_equations, theta)
+        cand, cand_smooth = _coupled_step(theta, g, H, lam, smooth, shape, cg_iterations)
+        cand = np.asarray(cand)
+        c_new = total(cand, cand_smooth)
+        if c_new < cost:  # False for NaN
+            theta, cost, lam = cand, c_new, lam / 3
+        else:
+            lam *= 4
+    return theta, cost
+
+
+@partial(jax.jit, static_argnames=("shape",))
+def _smoothness_cost(theta, smooth: priors.Smoothness, shape: tuple):
+    return jnp.sum(priors.smoothness_residual(theta.reshape(shape + (model.N_UNKNOWNS,)), smooth) ** 2)
+
+
+@partial(jax.jit, static_argnames=("shape", "cg_iterations"))
+def _coupled_step(theta, g, H, lam, smooth: priors.Smoothness, shape: tuple, cg_iterations: int):
+    """One damped step of :func:`lm_coupled` from the pixels' normal equations (g, H): the step
+    projected on the bounds, and its smoothness cost."""
     RtR = priors.smoothness_normal_matrix(smooth, shape)
     Rdiag = priors.smoothness_diagonal(shape, smooth).reshape(-1, model.N_UNKNOWNS)
     img = lambda v: v.reshape(shape + (model.N_UNKNOWNS,))
-
-    def total(theta):
-        rs = priors.smoothness_residual(img(theta), smooth)
-        return jnp.sum(pixel_costs(theta, data, pre, pri)) + jnp.sum(rs**2)
-
-    def body(_, state):
-        theta, lam, cost = state
-        _, g, H = normal_equations(theta, data, pre, pri)
-        g = g + RtR(img(theta)).reshape(g.shape)
-        Hl = _damped(H, jnp.full(H.shape[:1], lam))
-        block = Hl + jax.vmap(jnp.diag)(Rdiag)
-        Minv = jnp.linalg.inv(block)
-        apply_A = lambda v: (jnp.einsum("puv,pv->pu", Hl, v.reshape(g.shape)) + RtR(img(v)).reshape(g.shape)).ravel()
-        apply_Minv = lambda v: jnp.einsum("puv,pv->pu", Minv, v.reshape(g.shape)).ravel()
-        delta = _pcg(apply_A, -g.ravel(), apply_Minv, cg_iterations).reshape(g.shape)
-        cand = project(theta + limit_step(delta))
-        c_new = total(cand)
-        better = c_new < cost
-        return (jnp.where(better, cand, theta), jnp.where(better, lam / 3, lam * 4), jnp.where(better, c_new, cost))
-
-    theta, _, cost = jax.lax.fori_loop(0, iterations, body, (theta, jnp.asarray(lam0, theta.dtype), total(theta)))
-    return theta, cost
+    g = g + RtR(img(theta)).reshape(g.shape)
+    Hl = _damped(H, jnp.full(H.shape[:1], lam, H.dtype))
+    Minv = jnp.linalg.inv(Hl + jax.vmap(jnp.diag)(Rdiag))
+    apply_A = lambda v: (jnp.einsum("puv,pv->pu", Hl, v.reshape(g.shape)) + RtR(img(v)).reshape(g.shape)).ravel()
+    apply_Minv = lambda v: jnp.einsum("puv,pv->pu", Minv, v.reshape(g.shape)).ravel()
+    delta = _pcg(apply_A, -g.ravel(), apply_Minv, cg_iterations).reshape(g.shape)
+    cand = project(theta + limit_step(delta))
+    return cand, _smoothness_cost(cand, smooth, shape)
 
 
 class Moments(NamedTuple):

@@ -33,7 +33,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Complex, Float
 
-from . import diffuse, patterns, specular
+from . import blocks, diffuse, patterns, specular
 from . import gaussians as G
 from ._checks import require
 from .emission import MonitorEmission
@@ -132,8 +132,9 @@ def precompute(
     dt = jnp.asarray(1.0).dtype if dtype is None else jnp.dtype(dtype)
     frame = ScreenFrame(*(jnp.asarray(v, dtype=dt) for v in (setup.T, setup.t, setup.screen_normal, omega)))
     p, x0, d, omega_o = (jnp.asarray(v, dtype=dt) for v in (p, x0, d, omega_o))
-    we, K = _geometry_terms(p, x0, d, frame, setup.aspect, emission)
-    return Precomputed(PixelGeometry(p, omega_o, we, K), frame)
+    # in blocks of pixels: one compiled program whatever the number of points
+    we, K = blocks.map_blocks(lambda b: _geometry_terms(*b, frame, setup.aspect, emission), (p, x0, d))
+    return Precomputed(PixelGeometry(p, omega_o, *jax.tree.map(jnp.asarray, (we, K))), frame)
 
 
 @partial(jax.jit, static_argnames=("aspect", "emission"))
