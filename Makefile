@@ -13,7 +13,7 @@ SAMPLES := paper paper_laptop mix pynchon eco crumpled tile bluebook brushed tow
 # the small workspace of make test's notebooks (paper_repro.notebooks.NBVAL_ENV)
 NBVAL_ENV := PAPER_REPRO_SIZE=32 PAPER_REPRO_DATA=build/nbval/data PAPER_REPRO_RESULTS=build/nbval/results PAPER_REPRO_FIGURES=build/nbval/figures
 
-.PHONY: help install test test-fast figures notebooks data bench clean
+.PHONY: help install test test-fast figures notebooks data bench accuracy clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -52,6 +52,9 @@ data: $(STAMP)  ## simulate every sample into data/NAME_$(SIZE).zarr (existing s
 
 bench: $(STAMP)  ## benchmarks, report in figures/benchmark.json
 	$(BIN)/python -m paper_repro.bench --out figures/benchmark.json
+
+accuracy: $(STAMP)  ## issue 4's accuracy table at 256 (six samples fitted and scored with their floors), figures/accuracy_256.json
+	$(BIN)/python -m paper_repro.accuracy --size 256 --out figures/accuracy_256.json
 
 clean:  ## remove generated figures, fits, caches and the virtual environment (data/ is kept)
 	rm -f figures/*.png figures/*.pdf

@@ -10,6 +10,11 @@ r"""Accuracy of a reconstruction against the simulator's ground truth (issue 4's
   over pixels;
 * PSNR of renderings of the maps under the held-out disk lights against the simulated
   photographs, per view (:mod:`paper_repro.render`).
+
+Two floors say how much of an error the data and the model leave to any fit:
+:func:`truth_result` (the ground-truth maps as a result, whose relit PSNR is the renderer's own
+gap to the simulator at each view) and :func:`from_truth` (the per-pixel stage started at the
+truth: the error at the estimator's own minimum, which camera noise sets).
 """
 
 from __future__ import annotations
@@ -138,3 +143,40 @@ def psnr_table(renderings: np.ndarray, truth: xr.Dataset) -> dict:
 def relight_psnr(result: xr.Dataset, truth: xr.Dataset, emission) -> dict:
     """:func:`psnr_table` of :func:`relight_renderings` (Fresnel at the new geometry)."""
     return psnr_table(relight_renderings(result, truth, emission=emission), truth)
+
+
+def truth_theta(truth: xr.Dataset) -> np.ndarray:
+    """The ground-truth maps of a simulated capture as the fit's unknowns theta (N*N, 10), the
+    observed specular albedo with the capture's Fresnel factor restored (Sec. 5.2)."""
+    from . import fresnel, model
+    from .fit import sample_points, setup_of
+
+    n = truth.normal.values.reshape(-1, 3)
+    cos_o = np.sum(n * setup_of(truth).view_direction(sample_points(truth).reshape(-1, 3)), -1)[:, None]
+    a_obs = np.asarray(fresnel.restore(truth.a_s.values.reshape(-1, 3), cos_o))
+    return model.pack(truth.a_d.values.reshape(-1, 3), a_obs, truth.sigma.values.ravel(), truth.gamma.values.ravel(), n[:, :2] / n[:, 2:3])
+
+
+def truth_result(truth: xr.Dataset, emission) -> xr.Dataset:
+    """The ground-truth maps as a result Dataset (the capture's geometry, the calibrated
+    ``emission``): :func:`relight_psnr` of it is what a perfect fit would score."""
+    import dataclasses
+
+    from . import results
+    from .fit import maps, measurements
+
+    attrs = {"capture": {k: truth.attrs[k] for k in ("sample", "size", "seed") if k in truth.attrs}, "setup": truth.attrs["setup"],
+             "emission": dataclasses.asdict(emission), "source": "ground truth"}
+    return results.result_dataset(maps(truth_theta(truth), measurements(truth)), truth.x.values, truth.y.values, attrs)
+
+
+def from_truth(truth: xr.Dataset, emission, iterations: int = 20) -> dict:
+    """:func:`map_metrics` of the per-pixel stage (:func:`paper_repro.fit.fit_pixels`, no
+    searches) started at the truth and run ``iterations`` LM steps at the data resolution: the
+    minimum the per-pixel objective has near the truth for this capture's noise."""
+    from .fit import FitConfig, fit_pixels, maps, measurements
+
+    cfg = FitConfig(refit_fraction=None)
+    m = measurements(truth, cfg)
+    return map_metrics(maps(fit_pixels(m, truth_theta(truth), iterations, emission, cfg), m), truth)
+

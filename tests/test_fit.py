@@ -281,3 +281,19 @@ def test_cli_calibrate_fit_evaluate_export(captures, tmp_path, capsys):
     assert metrics["normal_median_deg"] < 1.5
     assert cli.main(["export", str(tmp_path / "r.zarr"), "--out", str(tmp_path / "tex")]) == 0
     assert cli.main(["fit", str(d / "pynchon_32.zarr"), "--monitor", str(tmp_path / "missing.json"), "--out", str(tmp_path / "r2.zarr")]) == 2
+
+
+def test_truth_floors(captures, monitor):
+    """The ground truth as theta round-trips to the truth's maps; rendered by the fit's model it
+    matches the simulated relighting photos at the capture view (the renderer's floor); the
+    per-pixel stage started at it ends near the truth, with a_d's error set by the noise
+    (measured at 32 x 32: a_d 0.13, a_s 0.002; the truth relit at the capture view 42.5 dB)."""
+    _, pyn, _ = captures
+    emission, _ = monitor
+    tr = evaluate.truth_result(pyn, emission)
+    for k in ("a_d", "a_s", "sigma", "normal"):
+        np.testing.assert_allclose(tr[k].values, pyn[k].values, rtol=1e-4, atol=1e-5)
+    assert evaluate.relight_psnr(tr, pyn, emission)["capture"]["min"] > 38.0
+    floor = evaluate.from_truth(pyn, emission, iterations=4)
+    assert floor["normal_median_deg"] < 0.5 and floor["a_s_median_rel"] < 0.02
+    assert 0.03 < floor["a_d_median_rel"] < 0.3

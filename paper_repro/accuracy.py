@@ -1,0 +1,85 @@
+"""Issue 4's accuracy table: the paper's six samples simulated, fitted and scored against their
+ground truth at one size (:func:`paper_repro.evaluate.evaluate`), next to the two floors of
+:mod:`paper_repro.evaluate`, which say what the data and the model leave to any fit:
+
+* ``truth_psnr_db``: the ground-truth maps relit by the fit's renderer, per view (the Fresnel
+  heuristic of Sec. 5.2 and the other model simplifications at new views);
+* ``from_truth``: the per-pixel stage started at the truth (camera noise: the albedo errors at
+  the per-pixel objective's own minimum).
+
+``python -m paper_repro.accuracy --size 256 --out figures/accuracy_256.json`` (``make accuracy``;
+about 15 minutes at 256 on this 2-core CPU, the captures simulated first where missing). Each
+number is compared with the issue's goal (:data:`GOALS`) in the printed table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from . import evaluate
+from .pipeline import ROOT, SAMPLES, Workspace
+
+GOALS = {"normal_median_deg": 1.5, "a_d_median_rel": 0.05, "a_s_median_rel": 0.15, "psnr_capture_db": 35.0, "psnr_new_views_db": 30.0}
+"""Issue 4's goals on the six samples at 256 x 256 with noise (upper bounds for errors, lower
+bounds for PSNR: the capture view, and every new view)."""
+
+
+def sample_row(ws: Workspace, name: str) -> dict:
+    """One sample's metrics (fit, cached in ``ws``), its floors and its fit time."""
+    metrics = ws.metrics(name)
+    truth, emission = ws.capture(name), ws.monitor(ws.screen(name))
+    t = time.perf_counter()
+    psnr = evaluate.relight_psnr(evaluate.truth_result(truth, emission), truth, emission)
+    floor = evaluate.from_truth(truth, emission)
+    return {**metrics, "fit_s": ws.result(name).attrs["timings_s"]["total"], "floors_s": time.perf_counter() - t,
+            "truth_psnr_db": {v: p["min"] for v, p in psnr.items()}, "from_truth": floor}
+
+
+def goals_met(row: dict) -> dict:
+    """Which of :data:`GOALS` a sample's row meets."""
+    psnr = {v: p["min"] for v, p in row["relight_psnr_db"].items()}
+    new = [p for v, p in psnr.items() if v != "capture"]
+    return {"normal_median_deg": row["normal_median_deg"] <= GOALS["normal_median_deg"],
+            "a_d_median_rel": row["a_d_median_rel"] <= GOALS["a_d_median_rel"],
+            "a_s_median_rel": row.get("a_s_median_rel", 0.0) <= GOALS["a_s_median_rel"],
+            "psnr_capture_db": psnr["capture"] >= GOALS["psnr_capture_db"],
+            "psnr_new_views_db": min(new) >= GOALS["psnr_new_views_db"]}
+
+
+def format_row(name: str, row: dict) -> str:
+    """One printed line: each number with a ``*`` where it misses its goal, the floors in brackets."""
+    ok, f, nan = goals_met(row), row["from_truth"], float("nan")
+    mark = lambda key, value: f"{value:.3f}" + ("" if ok[key] else "*")
+    views = "/".join(f"{p['min']:.1f}" for p in row["relight_psnr_db"].values())
+    truth = "/".join(f"{p:.1f}" for p in row["truth_psnr_db"].values())
+    return (f"{name:9s} normals {mark('normal_median_deg', row['normal_median_deg'])} / {row['normal_p95_deg']:.1f}  "
+            f"a_d {mark('a_d_median_rel', row['a_d_median_rel'])} (from truth {f['a_d_median_rel']:.3f})  "
+            f"a_s {mark('a_s_median_rel', row.get('a_s_median_rel', nan))} (from truth {f.get('a_s_median_rel', nan):.3f})  "
+            f"PSNR {views}{'' if ok['psnr_capture_db'] and ok['psnr_new_views_db'] else '*'} (truth {truth})")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="Issue 4's accuracy table: fit the six samples and score them against the truth.")
+    ap.add_argument("--size", type=int, default=256)
+    ap.add_argument("--out", type=Path, default=ROOT / "figures" / "accuracy_256.json")
+    ap.add_argument("names", nargs="*", help="samples (default: the six datasets)")
+    args = ap.parse_args(argv)
+    ws = Workspace(size=args.size, progress=True)
+    rows = {}
+    for name in args.names or SAMPLES:
+        rows[name] = sample_row(ws, name)
+        print(format_row(name, rows[name]), flush=True)
+    print("* misses the goal; PSNR per view: " + "/".join(next(iter(rows.values()))["relight_psnr_db"]) + " (dB, the worst light)")
+    report = {"size": args.size, "goals": GOALS, "samples": rows, "goals_met": {k: goals_met(r) for k, r in rows.items()}}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(report, indent=1))
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
