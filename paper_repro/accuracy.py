@@ -8,7 +8,7 @@ ground truth at one size (:func:`paper_repro.evaluate.evaluate`), next to the tw
   the per-pixel objective's own minimum).
 
 ``python -m paper_repro.accuracy --size 256 --out figures/accuracy_256.json`` (``make accuracy``;
-about 15 minutes at 256 on this 2-core CPU, the captures simulated first where missing). Each
+about 30 minutes at 256 on this 2-core CPU (34 min measured beside another job), the captures simulated first where missing). Each
 number is compared with the issue's goal (:data:`GOALS`) in the printed table.
 """
 
