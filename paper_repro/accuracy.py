@@ -7,9 +7,10 @@ ground truth at one size (:func:`paper_repro.evaluate.evaluate`), next to the tw
 * ``from_truth``: the per-pixel stage started at the truth (camera noise: the albedo errors at
   the per-pixel objective's own minimum).
 
-``python -m paper_repro.accuracy --size 256 --out figures/accuracy_256.json`` (``make accuracy``;
-about 30 minutes at 256 on this 2-core CPU (34 min measured beside another job), the captures simulated first where missing). Each
-number is compared with the issue's goal (:data:`GOALS`) in the printed table.
+``python -m paper_repro.accuracy --size 256 --out figures/accuracy_256.json`` (``make accuracy``):
+about 30 minutes at 256 on this 2-core CPU (34 min measured beside another job), the captures
+simulated first where missing. Each number is compared with the issue's goal (:data:`GOALS`) in
+the printed table.
 """
 
 from __future__ import annotations
