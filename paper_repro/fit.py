@@ -187,9 +187,7 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         wide = lm.search_normals(t0, sub_data, sub_pre, pri, centre=start[idx, 8:10])
         runs = [lm.lm_pixels(c, sub_data, sub_pre, pri, iterations)
                 for c in (wide, lm.refine_normals(wide, sub_data, sub_pre, pri), lm.search_lobe(t0, sub_data, sub_pre, pri))]
-        ts, cs = jnp.stack([t for t, _ in runs]), jnp.stack([c for _, c in runs])
-        pick, cols = jnp.argmin(jnp.nan_to_num(cs, nan=jnp.inf), 0), jnp.arange(len(idx))  # per pixel, the first of the lowest
-        return ts[pick, cols], cs[pick, cols]
+        return lm.lowest(jnp.stack([t for t, _ in runs]), jnp.stack([c for _, c in runs]))
 
     lm_steps = lambda idx, d, p: lm.lm_pixels(jnp.asarray(th[idx]), d, p, pri, iterations)
     in_blocks(np.arange(len(start)), lm_steps)

@@ -314,6 +314,14 @@ def best_albedos(q, data: Data, pre: model.Precomputed, pri: Priors, moments: Mo
     return theta, data_cost + jnp.sum((theta - pri.mu) ** 2 * pri.inv_var, -1)
 
 
+def lowest(cands, costs):
+    """Per pixel the candidate of lowest cost: ``cands`` (C, P, ...) and ``costs`` (C, P) ->
+    (P, ...) and (P,). The first of the lowest wins ties; a NaN cost never wins."""
+    pick = jnp.argmin(jnp.nan_to_num(costs, nan=jnp.inf), 0)
+    cols = jnp.arange(costs.shape[1])
+    return cands[pick, cols], costs[pick, cols]
+
+
 def _at_frequencies(data: Data, pre: model.Precomputed, keep) -> tuple[Data, model.Precomputed]:
     """The problem restricted to the frequencies ``keep`` (indices; gathered by numpy)."""
     take = lambda v, axis: jnp.asarray(np.take(np.asarray(v), keep, axis=axis))
@@ -350,8 +358,7 @@ def _search_normals(theta, low_data: Data, pre: model.Precomputed, pri: Priors, 
         return best_albedos(jnp.concatenate([log_s, theta[:, 7:8], n], -1), low_data, pre, pri, mom)
 
     cands, costs = jax.lax.map(candidate, offs, batch_size=batch)  # (C, P, 10), (C, P), ``batch`` candidates vectorised
-    pick = jnp.argmin(jnp.nan_to_num(costs, nan=jnp.inf), 0)  # per pixel, the first of the lowest
-    return cands[pick, jnp.arange(theta.shape[0])].astype(theta.dtype)
+    return lowest(cands, costs)[0].astype(theta.dtype)
 
 
 @jax.jit
@@ -395,5 +402,4 @@ def search_lobe(theta, data: Data, pre: model.Precomputed, pri: Priors, sigma_fa
     cands, costs = jax.vmap(candidate)(grid.astype(theta.dtype))  # (C, P, 10), (C, P)
     cands = jnp.concatenate([theta[None], cands.astype(theta.dtype)])
     costs = jnp.concatenate([pixel_costs(theta, data, pre, pri)[None], costs])
-    pick = jnp.argmin(jnp.nan_to_num(costs, nan=jnp.inf), 0)  # the first of the lowest: theta itself on ties
-    return cands[pick, jnp.arange(theta.shape[0])]
+    return lowest(cands, costs)[0]  # theta itself on ties

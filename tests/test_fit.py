@@ -297,3 +297,11 @@ def test_truth_floors(captures, monitor):
     floor = evaluate.from_truth(pyn, emission, iterations=4)
     assert floor["normal_median_deg"] < 0.5 and floor["a_s_median_rel"] < 0.02
     assert 0.03 < floor["a_d_median_rel"] < 0.3
+
+
+def test_lowest_picks_the_first_of_the_lowest_and_never_nan():
+    cands = jnp.asarray([[10.0, 20.0, 30.0], [11.0, 21.0, 31.0]])[..., None]  # (C=2, P=3, 1)
+    costs = jnp.asarray([[1.0, jnp.nan, 2.0], [1.0, 5.0, 1.0]])
+    best, c = lm.lowest(cands, costs)
+    np.testing.assert_array_equal(np.asarray(best)[:, 0], [10.0, 21.0, 31.0])
+    np.testing.assert_array_equal(np.asarray(c), [1.0, 5.0, 1.0])
