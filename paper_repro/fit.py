@@ -44,6 +44,7 @@ class FitConfig:
     chunk: int = 16384  # pixels per band of the per-pixel stage (one dask task, saved for resuming)
     saturation: float = store.CLIP_LEVEL  # photo values at or above this count as clipped
     refit_fraction: float | None = 0.02  # per-pixel stage: search normals where more data is unexplained
+    refit_albedo: float = 1.0  # ... or where a_d exceeds a perfect white diffuser's (see fit_pixels)
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -154,13 +155,17 @@ def fit_coupled(m: Measurements, theta, iterations: int, emission: MonitorEmissi
 
 def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmission, cfg: FitConfig, rows=None):
     """The independent per-pixel stage on the rows ``rows`` (a slice; all by default):
-    theta (rows*w, 10) -> theta. Pixels that the LM leaves with more than
-    ``cfg.refit_fraction`` of their data unexplained get a normal search
-    (:func:`paper_repro.lm.search_normals`), the same refined for a near-mirror lobe
-    (:func:`paper_repro.lm.refine_normals`) and a search of the lobe's shape
-    (:func:`paper_repro.lm.search_lobe`), each followed by the LM iterations; the best of the
-    three replaces the pixel's fit if it ends lower, and where it still leaves more than
-    ``cfg.refit_fraction`` unexplained it gets the LM iterations once more."""
+    theta (rows*w, 10) -> theta.
+
+    Pixels that the LM leaves with more than ``cfg.refit_fraction`` of their data unexplained, or
+    with a diffuse albedo above ``cfg.refit_albedo`` = 1 in some channel (brighter than a
+    perfect white diffuser in the calibration's units, App. A; the diffuse-versus-tail trade of a
+    glossy lobe ends there, at a cost hundreds of times the truth's yet under 2 % unexplained),
+    get restarts: a normal search (:func:`paper_repro.lm.search_normals`), the same refined for a
+    near-mirror lobe (:func:`paper_repro.lm.refine_normals`) and a search of the lobe's shape
+    (:func:`paper_repro.lm.search_lobe`), each followed by the LM iterations; the best of the three
+    replaces the pixel's fit if it ends lower. Those still flagged get the LM iterations once more,
+    and those flagged after that (the LM walked them into the trade) the restarts once more."""
     rows = slice(0, m.Z.shape[0]) if rows is None else rows
     part = Measurements(m.Z[rows], m.mask[rows], m.points[rows], m.frequencies, m.setup)
     pre = _pre(part, emission)
@@ -192,8 +197,10 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     lm_steps = lambda idx, d, p: lm.lm_pixels(jnp.asarray(th[idx]), d, p, pri, iterations)
     in_blocks(np.arange(len(start)), lm_steps)
     if cfg.refit_fraction is not None:
-        in_blocks(np.flatnonzero(frac > cfg.refit_fraction), restarts)
-        in_blocks(np.flatnonzero(frac > cfg.refit_fraction), lm_steps)  # the LM goes on
+        flagged = lambda: np.flatnonzero((frac > cfg.refit_fraction) | (th[:, model.A_D].max(-1) > cfg.refit_albedo))
+        in_blocks(flagged(), restarts)
+        in_blocks(flagged(), lm_steps)  # the LM goes on
+        in_blocks(flagged(), restarts)
     return th
 
 

@@ -89,11 +89,22 @@ class Workspace:
         from .store import open_capture
 
         path = self.capture_path(name)
-        if not path.exists():
-            self._say(f"simulating {name} at {self.size}x{self.size} -> {path}")
-            path.parent.mkdir(parents=True, exist_ok=True)
-            simulate(name, self.size, progress=self.progress, out=path)
+        if path.exists() and open_capture(path).attrs.get("camera") != self._camera():
+            self._say(f"{path} was simulated with another camera: simulating it again")
+        elif path.exists():
+            return open_capture(path)
+        self._say(f"simulating {name} at {self.size}x{self.size} -> {path}")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        simulate(name, self.size, progress=self.progress, out=path, overwrite=True)
         return open_capture(path)
+
+    def _camera(self) -> dict:
+        """The simulator's camera at this size, as a capture store records it."""
+        import dataclasses
+
+        from .simulate.camera import Camera
+
+        return json.loads(json.dumps(dataclasses.asdict(Camera().at_size(self.size))))
 
     def screen(self, name: str) -> str:
         """``"desktop"`` or ``"laptop"``: the screen sample ``name`` is captured with."""

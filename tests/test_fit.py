@@ -211,6 +211,22 @@ def test_reconstruction_against_ground_truth(captures, monitor, tmp_path):
         fit.reconstruct(pyn, emission, SMALL, out=tmp_path / "r.zarr", progress=False)
 
 
+def test_restarts_catch_the_diffuse_for_tail_trade(captures, monitor):
+    """PYNCHON at 256 ended 439 pixels at a_d = 2 (the bound), their lobe narrowed and its tail
+    traded for diffuse: hundreds of times the truth's cost, yet under 2 % of the data
+    unexplained. Started there (every other pixel at the truth), the per-pixel stage flags them
+    by a_d > 1 and the restarts bring them back; with the flag off most stay at the bound."""
+    _, pyn, _ = captures
+    emission, _ = monitor
+    m, truth = fit.measurements(pyn), evaluate.truth_theta(pyn)
+    idx = np.arange(7, 1024, 64)
+    start = truth.copy()
+    start[idx, :3], start[idx, 3:6], start[idx, 6], start[idx, 7] = 2.0, 0.85 * truth[idx, 3:6], truth[idx, 6] - 0.75, -2.6
+    err = lambda cfg: evaluate.relative_errors(fit.fit_pixels(m, start, 4, emission, cfg)[idx, :3], truth[idx, :3])
+    assert np.max(err(fit.FitConfig())) < 0.05
+    assert np.median(err(fit.FitConfig(refit_albedo=np.inf))) > 1.0
+
+
 def test_interrupted_fit_resumes_from_saved_bands(captures, monitor, tmp_path):
     """Bands of the per-pixel stage already in the work directory are not fitted again."""
     _, pyn, _ = captures
@@ -287,7 +303,7 @@ def test_truth_floors(captures, monitor):
     """The ground truth as theta round-trips to the truth's maps; rendered by the fit's model it
     matches the simulated relighting photos at the capture view (the renderer's floor); the
     per-pixel stage started at it ends near the truth, with a_d's error set by the noise
-    (measured at 32 x 32: a_d 0.13, a_s 0.002; the truth relit at the capture view 42.5 dB)."""
+    (measured at 32 x 32, 32 x 32 photosites binned per pixel: a_d 0.009, a_s 0.002)."""
     _, pyn, _ = captures
     emission, _ = monitor
     tr = evaluate.truth_result(pyn, emission)
@@ -296,7 +312,7 @@ def test_truth_floors(captures, monitor):
     assert evaluate.relight_psnr(tr, pyn, emission)["capture"]["min"] > 38.0
     floor = evaluate.from_truth(pyn, emission, iterations=4)
     assert floor["normal_median_deg"] < 0.5 and floor["a_s_median_rel"] < 0.02
-    assert 0.03 < floor["a_d_median_rel"] < 0.3
+    assert 0.002 < floor["a_d_median_rel"] < 0.03
 
 
 def test_lowest_picks_the_first_of_the_lowest_and_never_nan():

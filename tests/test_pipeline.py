@@ -45,3 +45,9 @@ def test_made_once_and_remade_when_stale(tmp_path):
     os.utime(ws.monitor_path("desktop"), ns=(later, later))  # a newer calibration: the fit is stale
     ws.metrics("pynchon")
     assert all(p.stat().st_mtime_ns > made[p] for p in made)
+    # a capture simulated with another camera (here: one photosite per data pixel) is simulated again
+    import zarr
+
+    group = zarr.open_group(str(ws.capture_path("pynchon")), mode="r+")
+    group.attrs["camera"] = {**group.attrs["camera"], "photosites_across": None, "binning": 1.0}
+    assert ws.capture("pynchon").attrs["camera"] == ws._camera()

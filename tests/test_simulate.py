@@ -11,6 +11,7 @@ import pytest
 from paper_repro import patterns, store
 from paper_repro.setup import desktop
 from paper_repro.simulate import brdf, capture, display, render, samples
+from paper_repro.simulate.camera import Camera
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -221,6 +222,21 @@ def test_capture_physics(small_capture):
     # the tape (sharp, a_s = 0.9) reflects much more of the window than the paper does
     tape = ds.sigma.values < 0.01
     assert win[tape].mean() > 1.5 * win[~tape & (ds.a_s.values[..., 0] < 0.05)].mean()
+
+
+def test_camera_bins_photosites_to_the_data_resolution():
+    """A capture below the camera's 1024 photosites across averages (1024 / N)^2 photosites per
+    data pixel: the mean is kept, the noise drops by 1024 / N; None keeps one photosite per pixel."""
+    assert Camera().at_size(256).binning == 4.0 and Camera().at_size(2048).binning == 1.0
+    assert Camera(photosites_across=None).at_size(32).binning == 1.0
+    value = 0.02  # a dark diffuse pixel, in photo units
+    for size, expect in ((1024, 1.0), (256, 4.0)):
+        cam = Camera().at_size(size)
+        shots = cam.expose(np.full(200_000, value * cam.full_scale, np.float32), np.random.default_rng(size))
+        assert abs(shots.mean() - value) < 1e-5
+        np.testing.assert_allclose(shots.std(), cam.noise_std(value), rtol=0.02)
+        np.testing.assert_allclose(cam.noise_std(value) * expect, Camera().noise_std(value), rtol=0.01)
+    assert Camera().at_size(256).expose(np.float32([2.0]), np.random.default_rng(0))[0] == 1.0  # saturated
 
 
 def test_invalid_store_is_reported(small_capture, tmp_path):

@@ -11,6 +11,9 @@
   views rotated by 90 and 180 degrees (the sample turned on the table: screen and camera rotate
   about it), and from a grazing view (Fig. 10).
 
+Every photo is exposed by :class:`.camera.Camera` at the capture's resolution: below the
+camera's 1024 photosites across the sample, each pixel is the mean of the photosites it covers.
+
 The result is an :class:`xarray.Dataset` following :mod:`paper_repro.store`'s capture schema.
 """
 
@@ -107,6 +110,7 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
     from tqdm.auto import tqdm
 
     sample = samples.make(name, size, seed)
+    camera = camera.at_size(size)
     setup = PRESETS[sample.setup]()
     disp = displays.laptop_display() if sample.setup == "laptop" else displays.desktop_display()
     grid = SampleGrid(samples.SAMPLE_SIZE, size)
