@@ -5,7 +5,8 @@ ground truth at one size (:func:`paper_repro.evaluate.evaluate`), next to the tw
 * ``truth_psnr_db``: the ground-truth maps relit by the fit's renderer, per view (the Fresnel
   heuristic of Sec. 5.2 and the other model simplifications at new views);
 * ``from_truth``: the per-pixel stage started at the truth (camera noise: the albedo errors at
-  the per-pixel objective's own minimum).
+  the per-pixel objective's own minimum), and its relit PSNR (what the capture's data can tell
+  a new view).
 
 ``python -m paper_repro.accuracy --size 256 --out figures/accuracy_256.json`` (``make accuracy``):
 about 30 minutes at 256 on this 2-core CPU (34 min measured beside another job), the captures
@@ -57,10 +58,11 @@ def format_row(name: str, row: dict) -> str:
     mark = lambda key, value: f"{value:.3f}" + ("" if ok[key] else "*")
     views = "/".join(f"{p['min']:.1f}" for p in row["relight_psnr_db"].values())
     truth = "/".join(f"{p:.1f}" for p in row["truth_psnr_db"].values())
+    near = "/".join(f"{p:.1f}" for p in f["relight_psnr_db"].values())
     return (f"{name:9s} normals {mark('normal_median_deg', row['normal_median_deg'])} / {row['normal_p95_deg']:.1f}  "
             f"a_d {mark('a_d_median_rel', row['a_d_median_rel'])} (from truth {f['a_d_median_rel']:.3f})  "
             f"a_s {mark('a_s_median_rel', row.get('a_s_median_rel', nan))} (from truth {f.get('a_s_median_rel', nan):.3f})  "
-            f"PSNR {views}{'' if ok['psnr_capture_db'] and ok['psnr_new_views_db'] else '*'} (truth {truth})")
+            f"PSNR {views}{'' if ok['psnr_capture_db'] and ok['psnr_new_views_db'] else '*'} (truth {truth}; from truth {near})")
 
 
 def main(argv=None) -> int:

@@ -157,26 +157,32 @@ def truth_theta(truth: xr.Dataset) -> np.ndarray:
     return model.pack(truth.a_d.values.reshape(-1, 3), a_obs, truth.sigma.values.ravel(), truth.gamma.values.ravel(), n[:, :2] / n[:, 2:3])
 
 
-def truth_result(truth: xr.Dataset, emission) -> xr.Dataset:
+def truth_result(truth: xr.Dataset, emission, theta=None) -> xr.Dataset:
     """The ground-truth maps as a result Dataset (the capture's geometry, the calibrated
-    ``emission``): :func:`relight_psnr` of it is what a perfect fit would score."""
+    ``emission``): :func:`relight_psnr` of it is what a perfect fit would score. ``theta``
+    (N*N, 10): other unknowns in their place (e.g. a fit started at the truth)."""
     import dataclasses
 
     from . import results
     from .fit import maps, measurements
 
     attrs = {"capture": {k: truth.attrs[k] for k in ("sample", "size", "seed") if k in truth.attrs}, "setup": truth.attrs["setup"],
-             "emission": dataclasses.asdict(emission), "source": "ground truth"}
-    return results.result_dataset(maps(truth_theta(truth), measurements(truth)), truth.x.values, truth.y.values, attrs)
+             "emission": dataclasses.asdict(emission), "source": "ground truth" if theta is None else "unknowns given"}
+    theta = truth_theta(truth) if theta is None else theta
+    return results.result_dataset(maps(theta, measurements(truth)), truth.x.values, truth.y.values, attrs)
 
 
 def from_truth(truth: xr.Dataset, emission, iterations: int = 20) -> dict:
     """:func:`map_metrics` of the per-pixel stage (:func:`paper_repro.fit.fit_pixels`, no
     searches) started at the truth and run ``iterations`` LM steps at the data resolution: the
-    minimum the per-pixel objective has near the truth for this capture's noise."""
+    minimum the per-pixel objective has near the truth for this capture's noise; with its relit
+    PSNR per view (``relight_psnr_db``, the worst light: what the capture's data can tell a new
+    view, e.g. nothing of a lobe that never reflects the screen)."""
     from .fit import FitConfig, fit_pixels, maps, measurements
 
     cfg = FitConfig(refit_fraction=None)
     m = measurements(truth, cfg)
-    return map_metrics(maps(fit_pixels(m, truth_theta(truth), iterations, emission, cfg), m), truth)
+    theta = fit_pixels(m, truth_theta(truth), iterations, emission, cfg)
+    psnr = relight_psnr(truth_result(truth, emission, theta), truth, emission)
+    return {**map_metrics(maps(theta, m), truth), "relight_psnr_db": {v: p["min"] for v, p in psnr.items()}}
 

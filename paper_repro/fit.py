@@ -157,15 +157,16 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     """The independent per-pixel stage on the rows ``rows`` (a slice; all by default):
     theta (rows*w, 10) -> theta.
 
-    Pixels that the LM leaves with more than ``cfg.refit_fraction`` of their data unexplained, or
-    with a diffuse albedo above ``cfg.refit_albedo`` = 1 in some channel (brighter than a
-    perfect white diffuser in the calibration's units, App. A; the diffuse-versus-tail trade of a
-    glossy lobe ends there, at a cost hundreds of times the truth's yet under 2 % unexplained),
+    Pixels that the LM leaves with more than ``cfg.refit_fraction`` of their data unexplained
     get restarts: a normal search (:func:`paper_repro.lm.search_normals`), the same refined for a
     near-mirror lobe (:func:`paper_repro.lm.refine_normals`) and a search of the lobe's shape
     (:func:`paper_repro.lm.search_lobe`), each followed by the LM iterations; the best of the three
-    replaces the pixel's fit if it ends lower. Those still flagged get the LM iterations once more,
-    and those flagged after that (the LM walked them into the trade) the restarts once more."""
+    replaces the pixel's fit if it ends lower. Pixels with a diffuse albedo above
+    ``cfg.refit_albedo`` = 1 in some channel (brighter than a perfect white diffuser in the
+    calibration's units, App. A) get the lobe search and the LM iterations: there a glossy lobe's
+    tail has been traded for diffuse, at hundreds of times the truth's cost yet under 2 % of the
+    data unexplained. Both kinds then get the LM iterations once more, and the bright ones the
+    lobe search once more (the LM can walk a pixel into the trade)."""
     rows = slice(0, m.Z.shape[0]) if rows is None else rows
     part = Measurements(m.Z[rows], m.mask[rows], m.points[rows], m.frequencies, m.setup)
     pre = _pre(part, emission)
@@ -194,13 +195,18 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
                 for c in (wide, lm.refine_normals(wide, sub_data, sub_pre, pri), lm.search_lobe(t0, sub_data, sub_pre, pri))]
         return lm.lowest(jnp.stack([t for t, _ in runs]), jnp.stack([c for _, c in runs]))
 
+    def lobe_restart(idx, sub_data, sub_pre):
+        return lm.lm_pixels(lm.search_lobe(jnp.asarray(th[idx]), sub_data, sub_pre, pri), sub_data, sub_pre, pri, iterations)
+
     lm_steps = lambda idx, d, p: lm.lm_pixels(jnp.asarray(th[idx]), d, p, pri, iterations)
     in_blocks(np.arange(len(start)), lm_steps)
     if cfg.refit_fraction is not None:
-        flagged = lambda: np.flatnonzero((frac > cfg.refit_fraction) | (th[:, model.A_D].max(-1) > cfg.refit_albedo))
-        in_blocks(flagged(), restarts)
-        in_blocks(flagged(), lm_steps)  # the LM goes on
-        in_blocks(flagged(), restarts)
+        unexplained = lambda: frac > cfg.refit_fraction
+        bright = lambda: th[:, model.A_D].max(-1) > cfg.refit_albedo
+        in_blocks(np.flatnonzero(unexplained()), restarts)
+        in_blocks(np.flatnonzero(bright() & ~unexplained()), lobe_restart)
+        in_blocks(np.flatnonzero(unexplained() | bright()), lm_steps)  # the LM goes on
+        in_blocks(np.flatnonzero(bright()), lobe_restart)
     return th
 
 
