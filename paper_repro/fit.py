@@ -44,7 +44,7 @@ class FitConfig:
     chunk: int = 16384  # pixels per band of the per-pixel stage (one dask task, saved for resuming)
     saturation: float = store.CLIP_LEVEL  # photo values at or above this count as clipped
     refit_fraction: float | None = 0.02  # per-pixel stage: search normals where more data is unexplained
-    refit_albedo: float = 1.0  # ... or where a_d exceeds a perfect white diffuser's (see fit_pixels)
+    refit_albedo: float = 1.0  # per-pixel stage: search the lobe where a_d exceeds a perfect white diffuser's
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
