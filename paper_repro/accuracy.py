@@ -9,7 +9,7 @@ ground truth at one size (:func:`paper_repro.evaluate.evaluate`), next to the tw
   a new view).
 
 ``python -m paper_repro.accuracy --size 256 --out figures/accuracy_256.json`` (``make accuracy``):
-about 30 minutes at 256 on this 2-core CPU (34 min measured beside another job), the captures
+about 30 minutes at 256 on this 2-core CPU (31 min measured beside other jobs), the captures
 simulated first where missing. Each number is compared with the issue's goal (:data:`GOALS`) in
 the printed table.
 """
