@@ -84,15 +84,17 @@ class Workspace:
 
     # --- the stages, each made when missing or stale ------------------------------------------
     def capture(self, name: str):
-        """The simulated capture store of sample ``name`` (Sec. 4, 8)."""
+        """The simulated capture store of sample ``name`` (Sec. 4, 8), simulated again if the
+        store was made with another camera (:meth:`_camera`)."""
         from .simulate.capture import simulate
         from .store import open_capture
 
         path = self.capture_path(name)
-        if path.exists() and open_capture(path).attrs.get("camera") != self._camera():
+        if path.exists():
+            ds = open_capture(path)
+            if ds.attrs.get("camera") == self._camera():
+                return ds
             self._say(f"{path} was simulated with another camera: simulating it again")
-        elif path.exists():
-            return open_capture(path)
         self._say(f"simulating {name} at {self.size}x{self.size} -> {path}")
         path.parent.mkdir(parents=True, exist_ok=True)
         simulate(name, self.size, progress=self.progress, out=path, overwrite=True)
