@@ -4,6 +4,7 @@ import os
 
 import numpy as np
 import pytest
+import zarr
 
 from paper_repro import pipeline
 from paper_repro.pipeline import Workspace
@@ -46,8 +47,6 @@ def test_made_once_and_remade_when_stale(tmp_path):
     ws.metrics("pynchon")
     assert all(p.stat().st_mtime_ns > made[p] for p in made)
     # a capture simulated with another camera (here: one photosite per data pixel) is simulated again
-    import zarr
-
     group = zarr.open_group(str(ws.capture_path("pynchon")), mode="r+")
     group.attrs["camera"] = {**group.attrs["camera"], "photosites_across": None, "binning": 1.0}
     assert ws.capture("pynchon").attrs["camera"] == ws._camera()
