@@ -44,6 +44,7 @@ class FitConfig:
     chunk: int = 16384  # pixels per band of the per-pixel stage (one dask task, saved for resuming)
     saturation: float = store.CLIP_LEVEL  # photo values at or above this count as clipped
     refit_fraction: float | None = 0.02  # per-pixel stage: search normals where more data is unexplained
+    refit_cost: float = 30.0  # per-pixel stage: ... or where the cost exceeds this many times the median pixel's
     refit_albedo: float = 1.0  # per-pixel stage: search the lobe where a_d exceeds a perfect white diffuser's
 
     def as_dict(self) -> dict:
@@ -157,11 +158,15 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     """The independent per-pixel stage on the rows ``rows`` (a slice; all by default):
     theta (rows*w, 10) -> theta.
 
-    Pixels that the LM leaves with more than ``cfg.refit_fraction`` of their data unexplained
-    get restarts: a normal search (:func:`paper_repro.lm.search_normals`), the same refined for a
-    near-mirror lobe (:func:`paper_repro.lm.refine_normals`) and a search of the lobe's shape
-    (:func:`paper_repro.lm.search_lobe`), each followed by the LM iterations; the best of the three
-    replaces the pixel's fit if it ends lower. Pixels with a diffuse albedo above
+    Pixels that the LM leaves with more than ``cfg.refit_fraction`` of their data unexplained, or
+    with a cost above ``cfg.refit_cost`` times the median pixel's (a near-mirror pixel explained
+    by a wide lobe leaves only 1-2 % of its strong signal unexplained, at thousands of times the
+    truth's cost), get restarts: a normal search (:func:`paper_repro.lm.search_normals`) around
+    both the starting normal and the flat one (the sample is near-planar, Sec. 1: where the
+    coupled stages ended a near-mirror pixel's normal far off, it lies outside the grid around
+    the start), the same refined for a near-mirror lobe (:func:`paper_repro.lm.refine_normals`)
+    and a search of the lobe's shape (:func:`paper_repro.lm.search_lobe`), each followed by the LM
+    iterations; the best of the three replaces the pixel's fit if it ends lower. Pixels with a diffuse albedo above
     ``cfg.refit_albedo`` = 1 in some channel (brighter than a perfect white diffuser in the
     calibration's units, App. A) get the lobe search and the LM iterations: there a glossy lobe's
     tail has been traded for diffuse, at hundreds of times the truth's cost yet under 2 % of the
@@ -190,7 +195,7 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
 
     def restarts(idx, sub_data, sub_pre):
         t0 = jnp.asarray(th[idx])
-        wide = lm.search_normals(t0, sub_data, sub_pre, pri, centre=start[idx, 8:10])
+        wide = lm.search_normals(t0, sub_data, sub_pre, pri, centre=np.stack([start[idx, 8:10], np.zeros_like(start[idx, 8:10])]))
         runs = [lm.lm_pixels(c, sub_data, sub_pre, pri, iterations)
                 for c in (wide, lm.refine_normals(wide, sub_data, sub_pre, pri), lm.search_lobe(t0, sub_data, sub_pre, pri))]
         return lm.lowest(jnp.stack([t for t, _ in runs]), jnp.stack([c for _, c in runs]))
@@ -201,7 +206,7 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     lm_steps = lambda idx, d, p: lm.lm_pixels(jnp.asarray(th[idx]), d, p, pri, iterations)
     in_blocks(np.arange(len(start)), lm_steps)
     if cfg.refit_fraction is not None:
-        unexplained = lambda: frac > cfg.refit_fraction
+        unexplained = lambda: (frac > cfg.refit_fraction) | (cost > cfg.refit_cost * np.median(cost))
         bright = lambda: th[:, model.A_D].max(-1) > cfg.refit_albedo
         in_blocks(np.flatnonzero(unexplained()), restarts)
         in_blocks(np.flatnonzero(bright() & ~unexplained()), lobe_restart)

@@ -151,6 +151,22 @@ def test_refined_normal_search_finds_a_near_mirror(model_spectra):
     assert np.median(np.asarray(lm.data_fraction(th, data, pre))) < 1e-3
 
 
+def test_normal_search_around_the_flat_normal_finds_a_far_off_mirror(model_spectra):
+    """CRUMPLED's tape at 256: the coupled stages left some near-mirror (sigma = 0.004) pixels'
+    normals about 0.45 away from the truth, outside the grid around the start; a second grid
+    around the flat normal finds (nearly) all of them (the sample is near-planar)."""
+    rng = np.random.default_rng(7)
+    P = 32
+    n_true = rng.normal(0, 0.04, (P, 2))
+    theta = model.pack(np.full((P, 3), 0.7), np.full((P, 3), 1.0), 0.004, 1.1, n_true).astype(np.float32)
+    pre, data, pri = _model_pixels(model_spectra, theta)
+    start = jnp.asarray(theta).at[:, 8:10].add(jnp.asarray([-0.25, -0.45], jnp.float32)).at[:, 6].set(np.float32(np.log(0.06)))
+    err = lambda t: np.max(np.abs(np.asarray(t)[:, 8:10] - n_true), -1)
+    around = lambda centre: lm.refine_normals(lm.search_normals(start, data, pre, pri, centre=centre), data, pre, pri)
+    assert np.median(err(around(start[:, 8:10]))) > 0.1
+    assert np.mean(err(around(np.stack([start[:, 8:10], np.zeros((P, 2), np.float32)]))) <= 0.002) >= 0.9
+
+
 def test_lobe_search_escapes_the_narrow_lobe_trade(model_spectra):
     """PYNCHON's scuffs: a wide, heavy-tailed lobe (sigma 0.04, gamma 2.5) started from its
     neighbours' narrow single lobe. The LM alone stays in the narrow-lobe-plus-diffuse minimum;
@@ -215,7 +231,8 @@ def test_restarts_catch_the_diffuse_for_tail_trade(captures, monitor):
     """PYNCHON at 256 ended 439 pixels at a_d = 2 (the bound), their lobe narrowed and its tail
     traded for diffuse: hundreds of times the truth's cost, yet under 2 % of the data
     unexplained. Started there (every other pixel at the truth), the per-pixel stage flags them
-    by a_d > 1 and the restarts bring them back; with the flag off most stay at the bound."""
+    by a_d > 1, and by their cost against the median pixel's, and the restarts bring them back;
+    with both flags off most stay at the bound."""
     _, pyn, _ = captures
     emission, _ = monitor
     m, truth = fit.measurements(pyn), evaluate.truth_theta(pyn)
@@ -223,8 +240,26 @@ def test_restarts_catch_the_diffuse_for_tail_trade(captures, monitor):
     start = truth.copy()
     start[idx, :3], start[idx, 3:6], start[idx, 6], start[idx, 7] = 2.0, 0.85 * truth[idx, 3:6], truth[idx, 6] - 0.75, -2.6
     err = lambda cfg: evaluate.relative_errors(fit.fit_pixels(m, start, 4, emission, cfg)[idx, :3], truth[idx, :3])
-    assert np.max(err(fit.FitConfig())) < 0.05
-    assert np.median(err(fit.FitConfig(refit_albedo=np.inf))) > 1.0
+    for cfg in (fit.FitConfig(refit_cost=np.inf), fit.FitConfig(refit_albedo=np.inf)):
+        assert np.max(err(cfg)) < 0.05
+    assert np.median(err(fit.FitConfig(refit_albedo=np.inf, refit_cost=np.inf))) > 1.0
+
+
+def test_restarts_catch_the_tail_for_diffuse_trade(captures, monitor):
+    """CRUMPLED's tape at 256 ended pixels with no diffuse and a wide, heavy-tailed lobe: 1-2 % of
+    the data unexplained, under the ``refit_fraction`` flag, at thousands of times the truth's
+    cost. Started there (every other pixel at the truth), the per-pixel stage flags them by their
+    cost against the median pixel's and the restarts bring them back; without that flag most
+    keep a_d = 0."""
+    _, pyn, _ = captures
+    emission, _ = monitor
+    m, truth = fit.measurements(pyn), evaluate.truth_theta(pyn)
+    idx = np.arange(7, 1024, 64)
+    start = truth.copy()
+    start[idx, :3], start[idx, 6], start[idx, 7] = 0.0, truth[idx, 6] + np.log(5.0), lm.BOUNDS[model.LOG_GAMMA_M1][1]
+    err = lambda cfg: evaluate.relative_errors(fit.fit_pixels(m, start, 4, emission, cfg)[idx, :3], truth[idx, :3])
+    assert np.max(err(fit.FitConfig())) < 0.2
+    assert np.median(err(fit.FitConfig(refit_cost=np.inf))) > 0.9
 
 
 def test_interrupted_fit_resumes_from_saved_bands(captures, monitor, tmp_path):
