@@ -161,17 +161,18 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     Pixels that the LM leaves with more than ``cfg.refit_fraction`` of their data unexplained, or
     with a cost above ``cfg.refit_cost`` times the median pixel's (a near-mirror pixel explained
     by a wide lobe leaves only 1-2 % of its strong signal unexplained, at thousands of times the
-    truth's cost), get restarts: a normal search (:func:`paper_repro.lm.search_normals`) around
-    both the starting normal and the flat one (the sample is near-planar, Sec. 1: where the
-    coupled stages ended a near-mirror pixel's normal far off, it lies outside the grid around
-    the start), the same refined for a near-mirror lobe (:func:`paper_repro.lm.refine_normals`)
-    and a search of the lobe's shape (:func:`paper_repro.lm.search_lobe`), each followed by the LM
-    iterations; the best of the three replaces the pixel's fit if it ends lower. Pixels with a diffuse albedo above
-    ``cfg.refit_albedo`` = 1 in some channel (brighter than a perfect white diffuser in the
-    calibration's units, App. A) get the lobe search and the LM iterations: there a glossy lobe's
-    tail has been traded for diffuse, at hundreds of times the truth's cost yet under 2 % of the
-    data unexplained. Both kinds then get the LM iterations once more, and the bright ones the
-    lobe search once more (the LM can walk a pixel into the trade)."""
+    truth's cost), get the LM iterations once more (all that a third of them need, at 256) and
+    then, where still flagged, restarts: a normal search (:func:`paper_repro.lm.search_normals`)
+    around both the starting normal and the flat one (the sample is near-planar, Sec. 1: where the
+    coupled stages ended a near-mirror pixel's normal far off, it lies outside the grid around the
+    start), the same refined for a near-mirror lobe (:func:`paper_repro.lm.refine_normals`) and a
+    search of the lobe's shape (:func:`paper_repro.lm.search_lobe`), each followed by the LM
+    iterations; the best of the three replaces the pixel's fit if it ends lower. Pixels with a
+    diffuse albedo above ``cfg.refit_albedo`` = 1 in some channel (brighter than a perfect white
+    diffuser in the calibration's units, App. A) get the lobe search and the LM iterations: there a
+    glossy lobe's tail has been traded for diffuse, at hundreds of times the truth's cost yet under
+    2 % of the data unexplained. Both kinds then get the LM iterations once more, and the bright
+    ones the lobe search once more (the LM can walk a pixel into the trade)."""
     rows = slice(0, m.Z.shape[0]) if rows is None else rows
     part = Measurements(m.Z[rows], m.mask[rows], m.points[rows], m.frequencies, m.setup)
     pre = _pre(part, emission)
@@ -208,6 +209,7 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     if cfg.refit_fraction is not None:
         unexplained = lambda: (frac > cfg.refit_fraction) | (cost > cfg.refit_cost * np.median(cost))
         bright = lambda: th[:, model.A_D].max(-1) > cfg.refit_albedo
+        in_blocks(np.flatnonzero(unexplained()), lm_steps)
         in_blocks(np.flatnonzero(unexplained()), restarts)
         in_blocks(np.flatnonzero(bright() & ~unexplained()), lobe_restart)
         in_blocks(np.flatnonzero(unexplained() | bright()), lm_steps)  # the LM goes on
