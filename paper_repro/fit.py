@@ -163,16 +163,18 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     by a wide lobe leaves only 1-2 % of its strong signal unexplained, at thousands of times the
     truth's cost), get the LM iterations once more (all that a third of them need, at 256) and
     then, where still flagged, restarts: a normal search (:func:`paper_repro.lm.search_normals`)
-    around both the starting normal and the flat one (the sample is near-planar, Sec. 1: where the
-    coupled stages ended a near-mirror pixel's normal far off, it lies outside the grid around the
-    start), the same refined for a near-mirror lobe (:func:`paper_repro.lm.refine_normals`) and a
-    search of the lobe's shape (:func:`paper_repro.lm.search_lobe`), each followed by the LM
-    iterations; the best of the three replaces the pixel's fit if it ends lower. Pixels with a
-    diffuse albedo above ``cfg.refit_albedo`` = 1 in some channel (brighter than a perfect white
-    diffuser in the calibration's units, App. A) get the lobe search and the LM iterations: there a
-    glossy lobe's tail has been traded for diffuse, at hundreds of times the truth's cost yet under
-    2 % of the data unexplained. Both kinds then get the LM iterations once more, and the bright
-    ones the lobe search once more (the LM can walk a pixel into the trade)."""
+    around the starting normal, the same refined for a near-mirror lobe
+    (:func:`paper_repro.lm.refine_normals`) and a search of the lobe's shape
+    (:func:`paper_repro.lm.search_lobe`), each followed by the LM iterations; the best of the
+    three replaces the pixel's fit if it ends lower. Those still flagged get the two normal
+    searches once more around the flat normal (the sample is near-planar, Sec. 1: where the
+    coupled stages ended a near-mirror pixel's normal far off, the truth lies outside the grid
+    around the start). Pixels with a diffuse albedo above ``cfg.refit_albedo`` = 1 in some channel
+    (brighter than a perfect white diffuser in the calibration's units, App. A) get the lobe
+    search and the LM iterations: there a glossy lobe's tail has been traded for diffuse, at
+    hundreds of times the truth's cost yet under 2 % of the data unexplained. Both kinds then get
+    the LM iterations once more, and the bright ones the lobe search once more (the LM can walk a
+    pixel into the trade)."""
     rows = slice(0, m.Z.shape[0]) if rows is None else rows
     part = Measurements(m.Z[rows], m.mask[rows], m.points[rows], m.frequencies, m.setup)
     pre = _pre(part, emission)
@@ -194,12 +196,18 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
             keep = c < cost[part_idx]
             th[part_idx[keep]], cost[part_idx[keep]], frac[part_idx[keep]] = t[keep], c[keep], f[keep]
 
+    def best_run(starts, sub_data, sub_pre):
+        runs = [lm.lm_pixels(c, sub_data, sub_pre, pri, iterations) for c in starts]
+        return lm.lowest(jnp.stack([t for t, _ in runs]), jnp.stack([c for _, c in runs]))
+
     def restarts(idx, sub_data, sub_pre):
         t0 = jnp.asarray(th[idx])
-        wide = lm.search_normals(t0, sub_data, sub_pre, pri, centre=np.stack([start[idx, 8:10], np.zeros_like(start[idx, 8:10])]))
-        runs = [lm.lm_pixels(c, sub_data, sub_pre, pri, iterations)
-                for c in (wide, lm.refine_normals(wide, sub_data, sub_pre, pri), lm.search_lobe(t0, sub_data, sub_pre, pri))]
-        return lm.lowest(jnp.stack([t for t, _ in runs]), jnp.stack([c for _, c in runs]))
+        wide = lm.search_normals(t0, sub_data, sub_pre, pri, centre=start[idx, 8:10])
+        return best_run((wide, lm.refine_normals(wide, sub_data, sub_pre, pri), lm.search_lobe(t0, sub_data, sub_pre, pri)), sub_data, sub_pre)
+
+    def flat_restarts(idx, sub_data, sub_pre):
+        wide = lm.search_normals(jnp.asarray(th[idx]), sub_data, sub_pre, pri, centre=np.zeros((len(idx), 2), np.float32))
+        return best_run((wide, lm.refine_normals(wide, sub_data, sub_pre, pri)), sub_data, sub_pre)
 
     def lobe_restart(idx, sub_data, sub_pre):
         return lm.lm_pixels(lm.search_lobe(jnp.asarray(th[idx]), sub_data, sub_pre, pri), sub_data, sub_pre, pri, iterations)
@@ -211,6 +219,7 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         bright = lambda: th[:, model.A_D].max(-1) > cfg.refit_albedo
         in_blocks(np.flatnonzero(unexplained()), lm_steps)
         in_blocks(np.flatnonzero(unexplained()), restarts)
+        in_blocks(np.flatnonzero(unexplained()), flat_restarts)
         in_blocks(np.flatnonzero(bright() & ~unexplained()), lobe_restart)
         in_blocks(np.flatnonzero(unexplained() | bright()), lm_steps)  # the LM goes on
         in_blocks(np.flatnonzero(bright()), lobe_restart)

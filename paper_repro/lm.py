@@ -332,8 +332,7 @@ def _at_frequencies(data: Data, pre: model.Precomputed, keep) -> tuple[Data, mod
 def search_normals(theta, data: Data, pre: model.Precomputed, pri: Priors, centre=None, radius: float = 0.25, steps: int = 11,
                    sigma: float = 0.06, max_frequency: float = 6.0):
     r"""Grid search of the tangent normal (``steps`` x ``steps`` offsets within +-``radius`` of
-    ``centre`` (P, 2), by default theta's, or of each of several centres (K, P, 2), the best over
-    all grids) for a *wide* lobe (``sigma``) against the low frequencies only
+    ``centre`` (P, 2), by default theta's) for a *wide* lobe (``sigma``) against the low frequencies only
     (:math:`|\omega|_\infty \le` ``max_frequency``), where the cost is smooth in the lobe's
     position; the albedos are solved exactly for every candidate (:func:`best_albedos`).
     Returns theta with the best normal and ``log sigma`` reset to the wide value, to be refined by
@@ -350,18 +349,15 @@ def _search_normals(theta, low_data: Data, pre: model.Precomputed, pri: Priors, 
     u = jnp.linspace(-radius, radius, steps)
     offs = jnp.concatenate([jnp.zeros((1, 2)), jnp.stack(jnp.meshgrid(u, u), -1).reshape(-1, 2)]).astype(theta.dtype)  # the centre first
     log_s = jnp.full(theta.shape[:1] + (1,), jnp.log(sigma), theta.dtype)
-    centres = theta[None, :, 8:10] if centre is None else jnp.asarray(centre, theta.dtype).reshape(-1, *theta.shape[:1], 2)
-    which = jnp.repeat(jnp.arange(centres.shape[0]), offs.shape[0])  # every offset around every centre, the first centre first
-    offs = jnp.tile(offs, (centres.shape[0], 1))
+    centre = theta[:, 8:10] if centre is None else jnp.asarray(centre, theta.dtype)
 
     mom = Moments.of(low_data)
 
-    def candidate(ko):  # the normal centres[k] + o with its best albedos: theta (P, 10), cost (P,)
-        k, o = ko
-        n = jnp.clip(centres[k] + o, BOUNDS[model.N_X][0], BOUNDS[model.N_X][1])
+    def candidate(o):  # the normal centre + o with its best albedos: theta (P, 10), cost (P,)
+        n = jnp.clip(centre + o, BOUNDS[model.N_X][0], BOUNDS[model.N_X][1])
         return best_albedos(jnp.concatenate([log_s, theta[:, 7:8], n], -1), low_data, pre, pri, mom)
 
-    cands, costs = jax.lax.map(candidate, (which, offs), batch_size=batch)  # (C, P, 10), (C, P), ``batch`` candidates vectorised
+    cands, costs = jax.lax.map(candidate, offs, batch_size=batch)  # (C, P, 10), (C, P), ``batch`` candidates vectorised
     return lowest(cands, costs)[0].astype(theta.dtype)
 
 

@@ -153,8 +153,8 @@ def test_refined_normal_search_finds_a_near_mirror(model_spectra):
 
 def test_normal_search_around_the_flat_normal_finds_a_far_off_mirror(model_spectra):
     """CRUMPLED's tape at 256: the coupled stages left some near-mirror (sigma = 0.004) pixels'
-    normals about 0.45 away from the truth, outside the grid around the start; a second grid
-    around the flat normal finds (nearly) all of them (the sample is near-planar)."""
+    normals about 0.45 away from the truth, outside the grid around the start; the grid around
+    the flat normal finds (nearly) all of them (the sample is near-planar)."""
     rng = np.random.default_rng(7)
     P = 32
     n_true = rng.normal(0, 0.04, (P, 2))
@@ -164,7 +164,7 @@ def test_normal_search_around_the_flat_normal_finds_a_far_off_mirror(model_spect
     err = lambda t: np.max(np.abs(np.asarray(t)[:, 8:10] - n_true), -1)
     around = lambda centre: lm.refine_normals(lm.search_normals(start, data, pre, pri, centre=centre), data, pre, pri)
     assert np.median(err(around(start[:, 8:10]))) > 0.1
-    assert np.mean(err(around(np.stack([start[:, 8:10], np.zeros((P, 2), np.float32)]))) <= 0.002) >= 0.9
+    assert np.mean(err(around(np.zeros((P, 2), np.float32))) <= 0.002) >= 0.9
 
 
 def test_lobe_search_escapes_the_narrow_lobe_trade(model_spectra):
