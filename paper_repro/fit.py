@@ -44,7 +44,8 @@ class FitConfig:
     chunk: int = 16384  # pixels per band of the per-pixel stage (one dask task, saved for resuming)
     saturation: float = store.CLIP_LEVEL  # photo values at or above this count as clipped
     refit_fraction: float | None = 0.02  # per-pixel stage: search normals where more data is unexplained
-    refit_cost: float = 30.0  # per-pixel stage: ... or where the cost exceeds this many times the median pixel's
+    refit_cost: float | None = None  # per-pixel stage: ... or where the cost exceeds this many times the median pixel's (30 measured; off: slower)
+    flat_restarts: bool = False  # per-pixel stage: a second normal search around the flat normal where still flagged (off: slower)
     refit_albedo: float = 1.0  # per-pixel stage: search the lobe where a_d exceeds a perfect white diffuser's
 
     def as_dict(self) -> dict:
@@ -158,23 +159,26 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     """The independent per-pixel stage on the rows ``rows`` (a slice; all by default):
     theta (rows*w, 10) -> theta.
 
-    Pixels that the LM leaves with more than ``cfg.refit_fraction`` of their data unexplained, or
-    with a cost above ``cfg.refit_cost`` times the median pixel's (a near-mirror pixel explained
-    by a wide lobe leaves only 1-2 % of its strong signal unexplained, at thousands of times the
-    truth's cost), get the LM iterations once more (all that a third of them need, at 256) and
-    then, where still flagged, restarts: a normal search (:func:`paper_repro.lm.search_normals`)
-    around the starting normal, the same refined for a near-mirror lobe
-    (:func:`paper_repro.lm.refine_normals`) and a search of the lobe's shape
-    (:func:`paper_repro.lm.search_lobe`), each followed by the LM iterations; the best of the
-    three replaces the pixel's fit if it ends lower. Those still flagged get the two normal
-    searches once more around the flat normal (the sample is near-planar, Sec. 1: where the
-    coupled stages ended a near-mirror pixel's normal far off, the truth lies outside the grid
-    around the start). Pixels with a diffuse albedo above ``cfg.refit_albedo`` = 1 in some channel
-    (brighter than a perfect white diffuser in the calibration's units, App. A) get the lobe
-    search and the LM iterations: there a glossy lobe's tail has been traded for diffuse, at
-    hundreds of times the truth's cost yet under 2 % of the data unexplained. Both kinds then get
-    the LM iterations once more, and the bright ones the lobe search once more (the LM can walk a
-    pixel into the trade)."""
+    Pixels that the LM leaves with more than ``cfg.refit_fraction`` of their data unexplained get
+    restarts: a normal search (:func:`paper_repro.lm.search_normals`) around the starting normal,
+    the same refined for a near-mirror lobe (:func:`paper_repro.lm.refine_normals`) and a search
+    of the lobe's shape (:func:`paper_repro.lm.search_lobe`), each followed by the LM iterations;
+    the best of the three replaces the pixel's fit if it ends lower. Pixels with a diffuse albedo
+    above ``cfg.refit_albedo`` = 1 in some channel (brighter than a perfect white diffuser in the
+    calibration's units, App. A) get the lobe search and the LM iterations: there a glossy lobe's
+    tail has been traded for diffuse, at hundreds of times the truth's cost yet under 2 % of the
+    data unexplained. Both kinds then get the LM iterations once more, and the bright ones the
+    lobe search once more (the LM can walk a pixel into the trade).
+
+    Two options, off by default because they cost per-pixel time (1024 x 1024 bench: see
+    ``figures/README.md``): ``cfg.refit_cost`` (e.g. 30) also flags pixels whose cost exceeds
+    that many times the median pixel's (a near-mirror pixel explained by a wide lobe leaves only
+    1-2 % of its strong signal unexplained, at thousands of times the truth's cost; the flagged
+    pixels then get the LM iterations once more before the restarts, all that a third of them
+    need at 256); ``cfg.flat_restarts`` gives the pixels still flagged after the restarts the two
+    normal searches once more around the flat normal (the sample is near-planar, Sec. 1: where
+    the coupled stages ended a near-mirror pixel's normal far off, the truth lies outside the
+    grid around the start)."""
     rows = slice(0, m.Z.shape[0]) if rows is None else rows
     part = Measurements(m.Z[rows], m.mask[rows], m.points[rows], m.frequencies, m.setup)
     pre = _pre(part, emission)
@@ -215,11 +219,14 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     lm_steps = lambda idx, d, p: lm.lm_pixels(jnp.asarray(th[idx]), d, p, pri, iterations)
     in_blocks(np.arange(len(start)), lm_steps)
     if cfg.refit_fraction is not None:
-        unexplained = lambda: (frac > cfg.refit_fraction) | (cost > cfg.refit_cost * np.median(cost))
+        costly = lambda: cost > cfg.refit_cost * np.median(cost) if cfg.refit_cost is not None else False
+        unexplained = lambda: (frac > cfg.refit_fraction) | costly()
         bright = lambda: th[:, model.A_D].max(-1) > cfg.refit_albedo
-        in_blocks(np.flatnonzero(unexplained()), lm_steps)
+        if cfg.refit_cost is not None:
+            in_blocks(np.flatnonzero(unexplained()), lm_steps)
         in_blocks(np.flatnonzero(unexplained()), restarts)
-        in_blocks(np.flatnonzero(unexplained()), flat_restarts)
+        if cfg.flat_restarts:
+            in_blocks(np.flatnonzero(unexplained()), flat_restarts)
         in_blocks(np.flatnonzero(bright() & ~unexplained()), lobe_restart)
         in_blocks(np.flatnonzero(unexplained() | bright()), lm_steps)  # the LM goes on
         in_blocks(np.flatnonzero(bright()), lobe_restart)

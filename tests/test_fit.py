@@ -231,8 +231,8 @@ def test_restarts_catch_the_diffuse_for_tail_trade(captures, monitor):
     """PYNCHON at 256 ended 439 pixels at a_d = 2 (the bound), their lobe narrowed and its tail
     traded for diffuse: hundreds of times the truth's cost, yet under 2 % of the data
     unexplained. Started there (every other pixel at the truth), the per-pixel stage flags them
-    by a_d > 1, and by their cost against the median pixel's, and the restarts bring them back;
-    with both flags off most stay at the bound."""
+    by a_d > 1 (or, optionally, by their cost against the median pixel's) and the restarts bring
+    them back; with both flags off most stay at the bound."""
     _, pyn, _ = captures
     emission, _ = monitor
     m, truth = fit.measurements(pyn), evaluate.truth_theta(pyn)
@@ -240,17 +240,17 @@ def test_restarts_catch_the_diffuse_for_tail_trade(captures, monitor):
     start = truth.copy()
     start[idx, :3], start[idx, 3:6], start[idx, 6], start[idx, 7] = 2.0, 0.85 * truth[idx, 3:6], truth[idx, 6] - 0.75, -2.6
     err = lambda cfg: evaluate.relative_errors(fit.fit_pixels(m, start, 4, emission, cfg)[idx, :3], truth[idx, :3])
-    for cfg in (fit.FitConfig(refit_cost=np.inf), fit.FitConfig(refit_albedo=np.inf)):
+    for cfg in (fit.FitConfig(), fit.FitConfig(refit_albedo=np.inf, refit_cost=30.0)):
         assert np.max(err(cfg)) < 0.05
-    assert np.median(err(fit.FitConfig(refit_albedo=np.inf, refit_cost=np.inf))) > 1.0
+    assert np.median(err(fit.FitConfig(refit_albedo=np.inf))) > 1.0
 
 
 def test_restarts_catch_the_tail_for_diffuse_trade(captures, monitor):
     """CRUMPLED's tape at 256 ended pixels with no diffuse and a wide, heavy-tailed lobe: 1-2 % of
     the data unexplained, under the ``refit_fraction`` flag, at thousands of times the truth's
-    cost. Started there (every other pixel at the truth), the per-pixel stage flags them by their
-    cost against the median pixel's and the restarts bring them back; without that flag most
-    keep a_d = 0."""
+    cost. Started there (every other pixel at the truth), the per-pixel stage with ``refit_cost``
+    = 30 flags them by their cost against the median pixel's and the restarts bring them back;
+    without that flag (the default) most keep a_d = 0."""
     _, pyn, _ = captures
     emission, _ = monitor
     m, truth = fit.measurements(pyn), evaluate.truth_theta(pyn)
@@ -258,8 +258,9 @@ def test_restarts_catch_the_tail_for_diffuse_trade(captures, monitor):
     start = truth.copy()
     start[idx, :3], start[idx, 6], start[idx, 7] = 0.0, truth[idx, 6] + np.log(5.0), lm.BOUNDS[model.LOG_GAMMA_M1][1]
     err = lambda cfg: evaluate.relative_errors(fit.fit_pixels(m, start, 4, emission, cfg)[idx, :3], truth[idx, :3])
-    assert np.max(err(fit.FitConfig())) < 0.2
-    assert np.median(err(fit.FitConfig(refit_cost=np.inf))) > 0.9
+    for cfg in (fit.FitConfig(refit_cost=30.0), fit.FitConfig(refit_cost=30.0, flat_restarts=True)):
+        assert np.max(err(cfg)) < 0.2
+    assert np.median(err(fit.FitConfig())) > 0.9
 
 
 def test_interrupted_fit_resumes_from_saved_bands(captures, monitor, tmp_path):
