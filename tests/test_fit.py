@@ -326,7 +326,10 @@ def test_cli_calibrate_fit_evaluate_export(captures, tmp_path, capsys):
     mon = tmp_path / "monitor.json"
     assert cli.main(["calibrate", str(d / "paper_16.zarr"), "--out", str(mon), "--reference-albedo", "0.8"]) == 0
     assert calibration.load_emission(mon).c_E == pytest.approx(1 / 1.5, rel=0.03)
-    assert cli.main(["fit", str(d / "pynchon_32.zarr"), "--monitor", str(mon), "--out", str(tmp_path / "r.zarr"), "--per-pixel-size", "32", "--quiet"]) == 0
+    assert cli.main(["fit", str(d / "pynchon_32.zarr"), "--monitor", str(mon), "--out", str(tmp_path / "r.zarr"), "--per-pixel-size", "32",
+                     "--thorough-restarts", "--quiet"]) == 0
+    settings = results.open_result(tmp_path / "r.zarr").attrs["settings"]
+    assert settings["refit_cost"] == 30.0 and settings["flat_restarts"] and settings["high_res"][0] == 32
     capsys.readouterr()
     assert cli.main(["evaluate", str(tmp_path / "r.zarr"), "--truth", str(d / "pynchon_32.zarr"), "--no-relight"]) == 0
     metrics = json.loads(capsys.readouterr().out)
