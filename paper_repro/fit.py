@@ -44,8 +44,8 @@ class FitConfig:
     chunk: int = 16384  # pixels per band of the per-pixel stage (one dask task, saved for resuming)
     saturation: float = store.CLIP_LEVEL  # photo values at or above this count as clipped
     refit_fraction: float | None = 0.02  # per-pixel stage: search normals where more data is unexplained
-    refit_cost: float | None = None  # per-pixel stage: ... or where the cost exceeds this many times the median pixel's (30 measured; off: slower)
-    flat_restarts: bool = False  # per-pixel stage: a second normal search around the flat normal where still flagged (off: slower)
+    refit_cost: float | None = None  # per-pixel stage, optional (slower): also where the cost exceeds this times the median's (30)
+    flat_restarts: bool = False  # per-pixel stage, optional (slower): normal searches around the flat normal for the still flagged
     refit_albedo: float = 1.0  # per-pixel stage: search the lobe where a_d exceeds a perfect white diffuser's
 
     def as_dict(self) -> dict:
@@ -219,8 +219,8 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     lm_steps = lambda idx, d, p: lm.lm_pixels(jnp.asarray(th[idx]), d, p, pri, iterations)
     in_blocks(np.arange(len(start)), lm_steps)
     if cfg.refit_fraction is not None:
-        costly = lambda: cost > cfg.refit_cost * np.median(cost) if cfg.refit_cost is not None else False
-        unexplained = lambda: (frac > cfg.refit_fraction) | costly()
+        limit = np.inf if cfg.refit_cost is None else cfg.refit_cost
+        unexplained = lambda: (frac > cfg.refit_fraction) | (cost > limit * np.median(cost))
         bright = lambda: th[:, model.A_D].max(-1) > cfg.refit_albedo
         if cfg.refit_cost is not None:
             in_blocks(np.flatnonzero(unexplained()), lm_steps)
