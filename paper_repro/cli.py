@@ -13,7 +13,7 @@ Subcommands:
 * ``paper-repro calibrate --photo PHOTO.exr --aspect A --meters-per-unit M --out geometry.yaml``:
   the geometric calibration (App. A), the ``setup`` for ``paper-repro import``;
   ``paper-repro fit STORE --monitor monitor.json --out RESULT`` the reconstruction (Sec. 7;
-  ``--thorough-restarts``: the per-pixel stage's two slower restart options);
+  ``--basic-restarts``: the per-pixel stage without its cost flag and flat-normal searches);
   ``paper-repro evaluate RESULT --truth STORE`` its accuracy (JSON); ``paper-repro export RESULT
   --out DIR`` its EXR textures.
 * ``paper-repro data verify``: the stores listed in ``data_manifest.yaml`` against its statistics.
@@ -172,8 +172,8 @@ def _fit(args) -> int:
     ds = open_capture(args.store)
     emission = load_emission(args.monitor)
     cfg = FitConfig() if args.per_pixel_size is None else FitConfig(high_res=(args.per_pixel_size, FitConfig().high_res[1]))
-    if args.thorough_restarts:
-        cfg = dataclasses.replace(cfg, refit_cost=30.0, flat_restarts=True)
+    if args.basic_restarts:
+        cfg = dataclasses.replace(cfg, refit_cost=None, flat_restarts=False)
     res = reconstruct(ds, emission, cfg, out=args.out, overwrite=args.overwrite, progress=not args.quiet)
     print(f"wrote {args.out} ({res.attrs['timings_s']['total']:.1f} s)")
     return 0
@@ -265,8 +265,8 @@ def main(argv=None) -> int:
     f.add_argument("--monitor", required=True, help="monitor calibration JSON (paper-repro calibrate)")
     f.add_argument("--out", required=True, help="output result store")
     f.add_argument("--per-pixel-size", type=int, default=None, help="resolution of the per-pixel stage (default 512)")
-    f.add_argument("--thorough-restarts", action="store_true",
-                   help="also restart costly pixels and search around the flat normal (slower; figures/README.md)")
+    f.add_argument("--basic-restarts", action="store_true",
+                   help="restart only the pixels with unexplained data or a_d > 1, around their start (faster, less accurate; figures/README.md)")
     f.add_argument("--overwrite", action="store_true")
     f.add_argument("--quiet", action="store_true", help="no progress bars")
     f.set_defaults(func=_fit)

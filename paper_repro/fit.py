@@ -29,6 +29,12 @@ from .initial import InitialGuess, initial_theta
 from .setup import Setup
 
 
+FLAT_RESTART_DISTANCE = 0.125
+"""``FitConfig.flat_restarts`` searches around the flat normal only where the start normal is
+farther than this from it (in x or y): half the radius of :func:`paper_repro.lm.search_normals`'
+grid, within which the search around the start already covers the flat normal's neighbourhood."""
+
+
 @dataclass(frozen=True)
 class FitConfig:
     """Settings of the reconstruction; defaults are the paper's (Sec. 7.1 footnote 1, App. D, E)."""
@@ -44,8 +50,8 @@ class FitConfig:
     chunk: int = 16384  # pixels per band of the per-pixel stage (one dask task, saved for resuming)
     saturation: float = store.CLIP_LEVEL  # photo values at or above this count as clipped
     refit_fraction: float | None = 0.02  # per-pixel stage: search normals where more data is unexplained
-    refit_cost: float | None = None  # per-pixel stage, optional (slower): also where the cost exceeds this times the median's (30)
-    flat_restarts: bool = False  # per-pixel stage, optional (slower): normal searches around the flat normal for the still flagged
+    refit_cost: float | None = 30.0  # per-pixel stage: also restart where the cost exceeds this times the median pixel's
+    flat_restarts: bool = True  # per-pixel stage: normal searches around the flat normal for the still flagged (starts far from it)
     refit_albedo: float = 1.0  # per-pixel stage: search the lobe where a_d exceeds a perfect white diffuser's
 
     def as_dict(self) -> dict:
@@ -159,26 +165,25 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     """The independent per-pixel stage on the rows ``rows`` (a slice; all by default):
     theta (rows*w, 10) -> theta.
 
-    Pixels that the LM leaves with more than ``cfg.refit_fraction`` of their data unexplained get
-    restarts: a normal search (:func:`paper_repro.lm.search_normals`) around the starting normal,
-    the same refined for a near-mirror lobe (:func:`paper_repro.lm.refine_normals`) and a search
-    of the lobe's shape (:func:`paper_repro.lm.search_lobe`), each followed by the LM iterations;
-    the best of the three replaces the pixel's fit if it ends lower. Pixels with a diffuse albedo
-    above ``cfg.refit_albedo`` = 1 in some channel (brighter than a perfect white diffuser in the
-    calibration's units, App. A) get the lobe search and the LM iterations: there a glossy lobe's
-    tail has been traded for diffuse, at hundreds of times the truth's cost yet under 2 % of the
-    data unexplained. Both kinds then get the LM iterations once more, and the bright ones the
-    lobe search once more (the LM can walk a pixel into the trade).
-
-    Two options, off by default because they cost per-pixel time (1024 x 1024 bench: see
-    ``figures/README.md``): ``cfg.refit_cost`` (e.g. 30) also flags pixels whose cost exceeds
-    that many times the median pixel's (a near-mirror pixel explained by a wide lobe leaves only
-    1-2 % of its strong signal unexplained, at thousands of times the truth's cost; the flagged
-    pixels then get the LM iterations once more before the restarts, all that a third of them
-    need at 256); ``cfg.flat_restarts`` gives the pixels still flagged after the restarts the two
-    normal searches once more around the flat normal (the sample is near-planar, Sec. 1: where
-    the coupled stages ended a near-mirror pixel's normal far off, the truth lies outside the
-    grid around the start)."""
+    Pixels that the LM leaves with more than ``cfg.refit_fraction`` of their data unexplained, or
+    with a cost above ``cfg.refit_cost`` = 30 times the median pixel's (a near-mirror pixel
+    explained by a wide lobe leaves only 1-2 % of its strong signal unexplained, at thousands of
+    times the truth's cost), get the LM iterations once more (all that a third of them need at
+    256), then restarts: a normal search (:func:`paper_repro.lm.search_normals`) around the
+    starting normal, the same refined for a near-mirror lobe (:func:`paper_repro.lm.refine_normals`)
+    and a search of the lobe's shape (:func:`paper_repro.lm.search_lobe`), each followed by the
+    LM iterations; the best of the three replaces the pixel's fit if it ends lower. With
+    ``cfg.flat_restarts``, those still flagged whose start normal is farther than
+    :data:`FLAT_RESTART_DISTANCE` from flat get the two normal searches once more around the flat
+    normal (the sample is near-planar, Sec. 1: where the coupled stages ended a near-mirror
+    pixel's normal far off, the truth lies outside the grid around the start). Pixels with a
+    diffuse albedo above ``cfg.refit_albedo`` = 1 in some channel (brighter than a perfect white
+    diffuser in the calibration's units, App. A) get the lobe search and the LM iterations:
+    there a glossy lobe's tail has been traded for diffuse, at hundreds of times the truth's
+    cost yet under 2 % of the data unexplained. Both kinds then get the LM iterations once more,
+    and the bright ones the lobe search once more (the LM can walk a pixel into the trade).
+    ``refit_cost = None`` and ``flat_restarts = False`` give the former, faster restarts
+    (accuracy and price of each: ``figures/README.md``)."""
     rows = slice(0, m.Z.shape[0]) if rows is None else rows
     part = Measurements(m.Z[rows], m.mask[rows], m.points[rows], m.frequencies, m.setup)
     pre = _pre(part, emission)
@@ -225,8 +230,9 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         if cfg.refit_cost is not None:
             in_blocks(np.flatnonzero(unexplained()), lm_steps)
         in_blocks(np.flatnonzero(unexplained()), restarts)
-        if cfg.flat_restarts:
-            in_blocks(np.flatnonzero(unexplained()), flat_restarts)
+        if cfg.flat_restarts:  # where the start grid does not already hold the flat normal's neighbourhood
+            far = np.abs(start[:, 8:10]).max(-1) > FLAT_RESTART_DISTANCE
+            in_blocks(np.flatnonzero(unexplained() & far), flat_restarts)
         in_blocks(np.flatnonzero(bright() & ~unexplained()), lobe_restart)
         in_blocks(np.flatnonzero(unexplained() | bright()), lm_steps)  # the LM goes on
         in_blocks(np.flatnonzero(bright()), lobe_restart)

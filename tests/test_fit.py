@@ -231,7 +231,7 @@ def test_restarts_catch_the_diffuse_for_tail_trade(captures, monitor):
     """PYNCHON at 256 ended 439 pixels at a_d = 2 (the bound), their lobe narrowed and its tail
     traded for diffuse: hundreds of times the truth's cost, yet under 2 % of the data
     unexplained. Started there (every other pixel at the truth), the per-pixel stage flags them
-    by a_d > 1 (or, optionally, by their cost against the median pixel's) and the restarts bring
+    by a_d > 1 (and by their cost against the median pixel's) and the restarts bring
     them back; with both flags off most stay at the bound."""
     _, pyn, _ = captures
     emission, _ = monitor
@@ -240,17 +240,17 @@ def test_restarts_catch_the_diffuse_for_tail_trade(captures, monitor):
     start = truth.copy()
     start[idx, :3], start[idx, 3:6], start[idx, 6], start[idx, 7] = 2.0, 0.85 * truth[idx, 3:6], truth[idx, 6] - 0.75, -2.6
     err = lambda cfg: evaluate.relative_errors(fit.fit_pixels(m, start, 4, emission, cfg)[idx, :3], truth[idx, :3])
-    for cfg in (fit.FitConfig(), fit.FitConfig(refit_albedo=np.inf, refit_cost=30.0)):
+    for cfg in (fit.FitConfig(), fit.FitConfig(refit_albedo=np.inf)):
         assert np.max(err(cfg)) < 0.05
-    assert np.median(err(fit.FitConfig(refit_albedo=np.inf))) > 1.0
+    assert np.median(err(fit.FitConfig(refit_albedo=np.inf, refit_cost=None))) > 1.0
 
 
 def test_restarts_catch_the_tail_for_diffuse_trade(captures, monitor):
     """CRUMPLED's tape at 256 ended pixels with no diffuse and a wide, heavy-tailed lobe: 1-2 % of
     the data unexplained, under the ``refit_fraction`` flag, at thousands of times the truth's
-    cost. Started there (every other pixel at the truth), the per-pixel stage with ``refit_cost``
-    = 30 flags them by their cost against the median pixel's and the restarts bring them back;
-    without that flag (the default) most keep a_d = 0."""
+    cost. Started there (every other pixel at the truth), the per-pixel stage flags them by their
+    cost against the median pixel's (``refit_cost`` = 30) and the restarts bring them back;
+    without that flag most keep a_d = 0."""
     _, pyn, _ = captures
     emission, _ = monitor
     m, truth = fit.measurements(pyn), evaluate.truth_theta(pyn)
@@ -258,9 +258,25 @@ def test_restarts_catch_the_tail_for_diffuse_trade(captures, monitor):
     start = truth.copy()
     start[idx, :3], start[idx, 6], start[idx, 7] = 0.0, truth[idx, 6] + np.log(5.0), lm.BOUNDS[model.LOG_GAMMA_M1][1]
     err = lambda cfg: evaluate.relative_errors(fit.fit_pixels(m, start, 4, emission, cfg)[idx, :3], truth[idx, :3])
-    for cfg in (fit.FitConfig(refit_cost=30.0), fit.FitConfig(refit_cost=30.0, flat_restarts=True)):
+    for cfg in (fit.FitConfig(), fit.FitConfig(flat_restarts=False)):
         assert np.max(err(cfg)) < 0.2
-    assert np.median(err(fit.FitConfig())) > 0.9
+    assert np.median(err(fit.FitConfig(refit_cost=None))) > 0.9
+
+
+def test_flat_restarts_catch_a_normal_started_far_off(captures, monitor):
+    """CRUMPLED's tape at 256 had pixels whose coupled-stage normal was 0.45 from the truth,
+    outside the restart grid around it. Started there (normal x + 0.45, every other pixel at the
+    truth), the restarts around the start miss them; the normal searches around the flat normal
+    (``flat_restarts``, for starts farther than 0.125 from it) find them."""
+    _, pyn, _ = captures
+    emission, _ = monitor
+    m, truth = fit.measurements(pyn), evaluate.truth_theta(pyn)
+    idx = np.arange(7, 1024, 64)
+    start = truth.copy()
+    start[idx, model.N_X] += 0.45
+    err = lambda cfg: np.abs(fit.fit_pixels(m, start, 4, emission, cfg)[idx, 8:10] - truth[idx, 8:10]).max(-1)
+    assert np.median(err(fit.FitConfig(flat_restarts=False))) > 0.1
+    assert np.max(err(fit.FitConfig())) < 0.01
 
 
 def test_interrupted_fit_resumes_from_saved_bands(captures, monitor, tmp_path):
@@ -327,9 +343,9 @@ def test_cli_calibrate_fit_evaluate_export(captures, tmp_path, capsys):
     assert cli.main(["calibrate", str(d / "paper_16.zarr"), "--out", str(mon), "--reference-albedo", "0.8"]) == 0
     assert calibration.load_emission(mon).c_E == pytest.approx(1 / 1.5, rel=0.03)
     assert cli.main(["fit", str(d / "pynchon_32.zarr"), "--monitor", str(mon), "--out", str(tmp_path / "r.zarr"), "--per-pixel-size", "32",
-                     "--thorough-restarts", "--quiet"]) == 0
+                     "--basic-restarts", "--quiet"]) == 0
     settings = results.open_result(tmp_path / "r.zarr").attrs["settings"]
-    assert settings["refit_cost"] == 30.0 and settings["flat_restarts"] and settings["high_res"][0] == 32
+    assert settings["refit_cost"] is None and not settings["flat_restarts"] and settings["high_res"][0] == 32
     capsys.readouterr()
     assert cli.main(["evaluate", str(tmp_path / "r.zarr"), "--truth", str(d / "pynchon_32.zarr"), "--no-relight"]) == 0
     metrics = json.loads(capsys.readouterr().out)
@@ -360,3 +376,27 @@ def test_lowest_picks_the_first_of_the_lowest_and_never_nan():
     best, c = lm.lowest(cands, costs)
     np.testing.assert_array_equal(np.asarray(best)[:, 0], [10.0, 21.0, 31.0])
     np.testing.assert_array_equal(np.asarray(c), [1.0, 5.0, 1.0])
+
+
+@pytest.mark.parametrize("name", ["towel", "brushed"])
+def test_failure_cases_fail_as_fig11_describes(name, monitor, tmp_path):
+    """Fig. 11 (Sec. 8.2), at 64 x 64. The towel (no specular lobe, its pile shadows the screen
+    light) fits well enough at the capture view but not at the view turned by 90 degrees, its
+    shadowing mistaken for specularity (measured: 40.3 / 28.1 dB, a_s up to 0.24; the former,
+    shallower pile gave 45.5 / 35.4 dB and a_s under 0.04). The brushed metal's isotropic sigma
+    lands between its lobe's widths across and along the brushing (0.0075, 0.12), and its
+    highlight is wrong from every view (measured: 16.1 / 9.2 dB)."""
+    from paper_repro.simulate.capture import simulate
+
+    emission, _ = monitor
+    ds = simulate(name, 64, progress=False, out=tmp_path / f"{name}.zarr")
+    res = fit.reconstruct(ds, emission, out=tmp_path / "r.zarr", progress=False)
+    psnr = {v: np.mean(p["per_light"]) for v, p in evaluate.relight_psnr(res, ds, emission).items()}
+    if name == "towel":
+        assert float(ds.a_s.max()) == 0.0
+        assert float(res.a_s.values.mean(-1).max()) > 0.1
+        assert psnr["capture"] > 35.0 and psnr["rotated90"] < min(30.0, psnr["capture"] - 8.0)
+    else:
+        s, k = float(np.median(ds.sigma)), float(np.median(ds.aniso))
+        assert s / k < float(np.median(res.sigma)) < s * k
+        assert psnr["capture"] < 25.0 and psnr["rotated90"] < 20.0

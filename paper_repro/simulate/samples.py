@@ -221,11 +221,17 @@ def brushed(n, seed=0):
 
 
 def towel(n, seed=0):
-    """Failure case of Fig. 11: a towel: fibrous bumps with self-shadowing of the screen light."""
+    """Failure case of Fig. 11: a towel: fibrous bumps with self-shadowing of the screen light.
+
+    No specular lobe. The pile is 0.02 units (about 1.7 mm) deep on bumps about two pixels wide
+    at 128 (0.015 of the sample): steep enough that the screen light is shadowed and the fit
+    mistakes it for specularity as Fig. 11's did (at 128: 3.4 % of the pixels get a_s > 0.05,
+    35.7 dB at the capture view, 24.1 at 90 degrees; a pile of 0.012 gave 0.2 %, 41.1 and 30.2
+    dB, no failure)."""
     rng = np.random.default_rng(seed)
     maps = _base(n, [0.7, 0.55, 0.5], 0.0, 0.3, 1.5)
     bumps = _noise(rng, n, 0.015, 2)
-    maps["height"] = 0.012 * bumps
+    maps["height"] = 0.02 * bumps
     maps["a_d"] *= (0.85 + 0.15 * bumps)[..., None]
     return Sample("towel", **maps, shadowed=True, description="failure case: towel with self-shadowing (Fig. 11)")
 
