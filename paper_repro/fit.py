@@ -168,10 +168,10 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     Pixels that the LM leaves with more than ``cfg.refit_fraction`` of their data unexplained, or
     with a cost above ``cfg.refit_cost`` = 30 times the median pixel's (a near-mirror pixel
     explained by a wide lobe leaves only 1-2 % of its strong signal unexplained, at thousands of
-    times the truth's cost), get the LM iterations once more (all that a third of them need at
-    256), then restarts: a normal search (:func:`paper_repro.lm.search_normals`) around the
-    starting normal, the same refined for a near-mirror lobe (:func:`paper_repro.lm.refine_normals`)
-    and a search of the lobe's shape (:func:`paper_repro.lm.search_lobe`), each followed by the
+    times the truth's cost), get restarts (those flagged by their cost alone get the LM
+    iterations once more first, all that a third of them need at 256): a normal search
+    (:func:`paper_repro.lm.search_normals`) around the starting normal, the same refined for a
+    near-mirror lobe (:func:`paper_repro.lm.refine_normals`) and a search of the lobe's shape (:func:`paper_repro.lm.search_lobe`), each followed by the
     LM iterations; the best of the three replaces the pixel's fit if it ends lower. With
     ``cfg.flat_restarts``, those still flagged whose start normal is farther than
     :data:`FLAT_RESTART_DISTANCE` from flat get the two normal searches once more around the flat
@@ -225,10 +225,13 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     in_blocks(np.arange(len(start)), lm_steps)
     if cfg.refit_fraction is not None:
         limit = np.inf if cfg.refit_cost is None else cfg.refit_cost
-        unexplained = lambda: (frac > cfg.refit_fraction) | (cost > limit * np.median(cost))
+        costly = lambda: cost > limit * np.median(cost)
+        unexplained = lambda: (frac > cfg.refit_fraction) | costly()
         bright = lambda: th[:, model.A_D].max(-1) > cfg.refit_albedo
-        if cfg.refit_cost is not None:
-            in_blocks(np.flatnonzero(unexplained()), lm_steps)
+        # the costly pixels with little unexplained go on first; the others restart from where the
+        # first LM round left them (more LM there can walk a lobe to a_s = 3, a basin the restarts,
+        # which keep its shape, do not leave: a BLUEBOOK 128 pixel, grazing view 28.7 -> 7.9 dB)
+        in_blocks(np.flatnonzero(costly() & (frac <= cfg.refit_fraction)), lm_steps)
         in_blocks(np.flatnonzero(unexplained()), restarts)
         if cfg.flat_restarts:  # where the start grid does not already hold the flat normal's neighbourhood
             far = np.abs(start[:, 8:10]).max(-1) > FLAT_RESTART_DISTANCE
