@@ -258,13 +258,13 @@ datasets:
   cli: paper-repro simulate towel --size 128 --seed 0 --out data/towel_128.zarr
   summary:
     mean_dc:
-    - 0.011733
-    - 0.009219
-    - 0.008372
+    - 0.011373
+    - 0.008936
+    - 0.008122
     mean_window_photo:
-    - 0.012638
-    - 0.009929
-    - 0.009018
+    - 0.012275
+    - 0.009644
+    - 0.008767
     mean_a_d:
     - 0.596053
     - 0.468328

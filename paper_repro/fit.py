@@ -171,8 +171,9 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     times the truth's cost), get restarts (those flagged by their cost alone get the LM
     iterations once more first, all that a third of them need at 256): a normal search
     (:func:`paper_repro.lm.search_normals`) around the starting normal, the same refined for a
-    near-mirror lobe (:func:`paper_repro.lm.refine_normals`) and a search of the lobe's shape (:func:`paper_repro.lm.search_lobe`), each followed by the
-    LM iterations; the best of the three replaces the pixel's fit if it ends lower. With
+    near-mirror lobe (:func:`paper_repro.lm.refine_normals`) and a search of the lobe's shape
+    (:func:`paper_repro.lm.search_lobe`), each followed by the LM iterations; the best of the
+    three replaces the pixel's fit if it ends lower. With
     ``cfg.flat_restarts``, those still flagged whose start normal is farther than
     :data:`FLAT_RESTART_DISTANCE` from flat get the two normal searches once more around the flat
     normal (the sample is near-planar, Sec. 1: where the coupled stages ended a near-mirror

@@ -225,8 +225,8 @@ def towel(n, seed=0):
 
     No specular lobe. The pile is 0.02 units (about 1.7 mm) deep on bumps about two pixels wide
     at 128 (0.015 of the sample): steep enough that the screen light is shadowed and the fit
-    mistakes it for specularity as Fig. 11's did (at 128: 3.4 % of the pixels get a_s > 0.05,
-    35.7 dB at the capture view, 24.1 at 90 degrees; a pile of 0.012 gave 0.2 %, 41.1 and 30.2
+    mistakes it for specularity as Fig. 11's did (at 128: 3.5 % of the pixels get a_s > 0.05,
+    35.6 dB at the capture view, 24.1 at 90 degrees; a pile of 0.012 gave 0.2 %, 41.1 and 30.2
     dB, no failure)."""
     rng = np.random.default_rng(seed)
     maps = _base(n, [0.7, 0.55, 0.5], 0.0, 0.3, 1.5)
