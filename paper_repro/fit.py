@@ -210,14 +210,18 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         runs = [lm.lm_pixels(c, sub_data, sub_pre, pri, iterations) for c in starts]
         return lm.lowest(jnp.stack([t for t, _ in runs]), jnp.stack([c for _, c in runs]))
 
+    def normal_searches(t0, centre, sub_data, sub_pre):  # the wide-lobe grid around centre, and its near-mirror refinement
+        wide = lm.search_normals(t0, sub_data, sub_pre, pri, centre=centre)
+        return wide, lm.refine_normals(wide, sub_data, sub_pre, pri)
+
     def restarts(idx, sub_data, sub_pre):
         t0 = jnp.asarray(th[idx])
-        wide = lm.search_normals(t0, sub_data, sub_pre, pri, centre=start[idx, 8:10])
-        return best_run((wide, lm.refine_normals(wide, sub_data, sub_pre, pri), lm.search_lobe(t0, sub_data, sub_pre, pri)), sub_data, sub_pre)
+        starts = (*normal_searches(t0, start[idx, 8:10], sub_data, sub_pre), lm.search_lobe(t0, sub_data, sub_pre, pri))
+        return best_run(starts, sub_data, sub_pre)
 
     def flat_restarts(idx, sub_data, sub_pre):
-        wide = lm.search_normals(jnp.asarray(th[idx]), sub_data, sub_pre, pri, centre=np.zeros((len(idx), 2), np.float32))
-        return best_run((wide, lm.refine_normals(wide, sub_data, sub_pre, pri)), sub_data, sub_pre)
+        flat = np.zeros((len(idx), 2), np.float32)
+        return best_run(normal_searches(jnp.asarray(th[idx]), flat, sub_data, sub_pre), sub_data, sub_pre)
 
     def lobe_restart(idx, sub_data, sub_pre):
         return lm.lm_pixels(lm.search_lobe(jnp.asarray(th[idx]), sub_data, sub_pre, pri), sub_data, sub_pre, pri, iterations)

@@ -332,8 +332,8 @@ def _at_frequencies(data: Data, pre: model.Precomputed, keep) -> tuple[Data, mod
 def search_normals(theta, data: Data, pre: model.Precomputed, pri: Priors, centre=None, radius: float = 0.25, steps: int = 11,
                    sigma: float = 0.06, max_frequency: float = 6.0):
     r"""Grid search of the tangent normal (``steps`` x ``steps`` offsets within +-``radius`` of
-    ``centre`` (P, 2), by default theta's) for a *wide* lobe (``sigma``) against the low frequencies only
-    (:math:`|\omega|_\infty \le` ``max_frequency``), where the cost is smooth in the lobe's
+    ``centre`` (P, 2), by default theta's) for a *wide* lobe (``sigma``) against the low
+    frequencies only (:math:`|\omega|_\infty \le` ``max_frequency``), where the cost is smooth in the lobe's
     position; the albedos are solved exactly for every candidate (:func:`best_albedos`).
     Returns theta with the best normal and ``log sigma`` reset to the wide value, to be refined by
     :func:`lm_pixels` on all frequencies. Used where the LM ends far from the data: a narrow lobe
