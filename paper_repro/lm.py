@@ -369,14 +369,17 @@ def data_fraction(theta, data: Data, pre: model.Precomputed):
 
 
 
-def refine_normals(theta, data: Data, pre: model.Precomputed, pri: Priors, levels=((0.05, 0.015, 20.0), (0.01, 0.004, 1e9))):
+def refine_normals(theta, data: Data, pre: model.Precomputed, pri: Priors,
+                   levels=((0.05, 0.015, 20.0, 7), (0.01, 0.004, 1e9, 7))):
     """Coarse-to-fine continuation of :func:`search_normals` for near-mirror lobes: for each
-    ``(radius, sigma, max_frequency)`` of ``levels``, a grid search around the previous level's
-    normal with a narrower lobe against more frequencies (the defaults take the wide search's
-    grid spacing 0.05 down to 0.002 in the tangent normal, finer than a sigma = 0.004 lobe,
-    CRUMPLED's tape, needs)."""
-    for radius, sigma, f_max in levels:
-        theta = search_normals(theta, data, pre, pri, radius=radius, sigma=sigma, max_frequency=f_max)
+    ``(radius, sigma, max_frequency, steps)`` of ``levels``, a grid search of steps x steps
+    offsets around the previous level's normal with a narrower lobe against more frequencies.
+    The defaults take the wide search's grid spacing 0.05 down to 0.017 and then 0.0033 in the
+    tangent normal, each level's radius covering the previous spacing's half, the last finer than
+    a sigma = 0.004 lobe (CRUMPLED's tape) needs. 11 x 11 offsets per level gave the same maps and
+    relit PSNR on CRUMPLED and MIX at 256, at 1.2x the per-pixel stage's time at 512."""
+    for radius, sigma, f_max, steps in levels:
+        theta = search_normals(theta, data, pre, pri, radius=radius, sigma=sigma, max_frequency=f_max, steps=steps)
     return theta
 
 
