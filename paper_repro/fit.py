@@ -173,10 +173,9 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     (:func:`paper_repro.lm.search_normals`) around the starting normal, the same refined for a
     near-mirror lobe (:func:`paper_repro.lm.refine_normals`) and a search of the lobe's shape
     (:func:`paper_repro.lm.search_lobe`), each followed by the LM iterations; the best of the
-    three replaces the pixel's fit if it ends lower. With
-    ``cfg.flat_restarts``, those still flagged whose start normal is farther than
-    :data:`FLAT_RESTART_DISTANCE` from flat get the two normal searches once more around the flat
-    normal (the sample is near-planar, Sec. 1: where the coupled stages ended a near-mirror
+    three replaces the pixel's fit if it ends lower. With ``cfg.flat_restarts``, those still
+    flagged whose start normal is farther than :data:`FLAT_RESTART_DISTANCE` from flat get the
+    two normal searches once more around the flat normal (the sample is near-planar, Sec. 1: where the coupled stages ended a near-mirror
     pixel's normal far off, the truth lies outside the grid around the start). Pixels with a
     diffuse albedo above ``cfg.refit_albedo`` = 1 in some channel (brighter than a perfect white
     diffuser in the calibration's units, App. A) get the lobe search and the LM iterations:

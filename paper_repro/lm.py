@@ -333,8 +333,9 @@ def search_normals(theta, data: Data, pre: model.Precomputed, pri: Priors, centr
                    sigma: float = 0.06, max_frequency: float = 6.0):
     r"""Grid search of the tangent normal (``steps`` x ``steps`` offsets within +-``radius`` of
     ``centre`` (P, 2), by default theta's) for a *wide* lobe (``sigma``) against the low
-    frequencies only (:math:`|\omega|_\infty \le` ``max_frequency``), where the cost is smooth in the lobe's
-    position; the albedos are solved exactly for every candidate (:func:`best_albedos`).
+    frequencies only (:math:`|\omega|_\infty \le` ``max_frequency``), where the cost is smooth
+    in the lobe's position; the albedos are solved exactly for every candidate
+    (:func:`best_albedos`).
     Returns theta with the best normal and ``log sigma`` reset to the wide value, to be refined by
     :func:`lm_pixels` on all frequencies. Used where the LM ends far from the data: a narrow lobe
     seen off its initial position gives the local steps nothing to follow."""
@@ -368,7 +369,6 @@ def data_fraction(theta, data: Data, pre: model.Precomputed):
     return jnp.sum(data.w * jnp.abs(r) ** 2, axis=(1, 2)) / jnp.maximum(jnp.sum(data.w * jnp.abs(data.Z) ** 2, axis=(1, 2)), 1e-30)
 
 
-
 def refine_normals(theta, data: Data, pre: model.Precomputed, pri: Priors,
                    levels=((0.05, 0.015, 20.0, 7), (0.01, 0.004, 1e9, 7))):
     """Coarse-to-fine continuation of :func:`search_normals` for near-mirror lobes: for each
@@ -377,7 +377,7 @@ def refine_normals(theta, data: Data, pre: model.Precomputed, pri: Priors,
     The defaults take the wide search's grid spacing 0.05 down to 0.017 and then 0.0033 in the
     tangent normal, each level's radius covering the previous spacing's half, the last finer than
     a sigma = 0.004 lobe (CRUMPLED's tape) needs. 11 x 11 offsets per level gave the same maps and
-    relit PSNR on CRUMPLED and MIX at 256, at 1.2x the per-pixel stage's time at 512."""
+    relit PSNR (to 0.1 dB) on the six samples at 256, at 1.2x the per-pixel stage's time at 512."""
     for radius, sigma, f_max, steps in levels:
         theta = search_normals(theta, data, pre, pri, radius=radius, sigma=sigma, max_frequency=f_max, steps=steps)
     return theta
