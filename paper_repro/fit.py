@@ -49,7 +49,7 @@ class FitConfig:
     cg_iterations: int = 60
     chunk: int = 16384  # pixels per band of the per-pixel stage (one dask task, saved for resuming)
     saturation: float = store.CLIP_LEVEL  # photo values at or above this count as clipped
-    refit_fraction: float | None = 0.02  # per-pixel stage: search normals where more data is unexplained
+    refit_fraction: float | None = 0.002  # per-pixel stage: restarts where more of the data is unexplained
     refit_cost: float | None = 30.0  # per-pixel stage: also restart where the cost exceeds this times the median pixel's
     flat_restarts: bool = True  # per-pixel stage: normal searches around the flat normal for the still flagged (starts far from it)
     refit_albedo: float = 1.0  # per-pixel stage: search the lobe where a_d exceeds a perfect white diffuser's
@@ -165,10 +165,11 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     """The independent per-pixel stage on the rows ``rows`` (a slice; all by default):
     theta (rows*w, 10) -> theta.
 
-    Pixels that the LM leaves with more than ``cfg.refit_fraction`` of their data unexplained, or
-    with a cost above ``cfg.refit_cost`` = 30 times the median pixel's (a near-mirror pixel
-    explained by a wide lobe leaves only 1-2 % of its strong signal unexplained, at thousands of
-    times the truth's cost), get restarts (those flagged by their cost alone get the LM
+    Pixels that the LM leaves with more than ``cfg.refit_fraction`` = 0.2 % of their data
+    unexplained, or with a cost above ``cfg.refit_cost`` = 30 times the median pixel's (a
+    near-mirror pixel explained by a wide lobe leaves only 1-2 % of its strong signal unexplained,
+    at thousands of times the truth's cost; TILE's grout, a weak wide lobe traded for diffuse,
+    0.2-0.5 % at a fraction of the median pixel's cost), get restarts (those flagged by their cost alone get the LM
     iterations once more first, all that a third of them need at 256): a normal search
     (:func:`paper_repro.lm.search_normals`) around the starting normal, the same refined for a
     near-mirror lobe (:func:`paper_repro.lm.refine_normals`) and a search of the lobe's shape
