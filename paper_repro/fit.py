@@ -49,7 +49,8 @@ class FitConfig:
     cg_iterations: int = 60
     chunk: int = 16384  # pixels per band of the per-pixel stage (one dask task, saved for resuming)
     saturation: float = store.CLIP_LEVEL  # photo values at or above this count as clipped
-    refit_fraction: float | None = 0.002  # per-pixel stage: restarts where more of the data is unexplained
+    refit_fraction: float | None = 0.02  # per-pixel stage: restarts where more of the data is unexplained
+    lobe_fraction: float | None = 0.002  # per-pixel stage: search the lobe's shape where more of the data is unexplained
     refit_cost: float | None = 30.0  # per-pixel stage: also restart where the cost exceeds this times the median pixel's
     flat_restarts: bool = True  # per-pixel stage: normal searches around the flat normal for the still flagged (starts far from it)
     refit_albedo: float = 1.0  # per-pixel stage: search the lobe where a_d exceeds a perfect white diffuser's
@@ -165,11 +166,10 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     """The independent per-pixel stage on the rows ``rows`` (a slice; all by default):
     theta (rows*w, 10) -> theta.
 
-    Pixels that the LM leaves with more than ``cfg.refit_fraction`` = 0.2 % of their data
+    Pixels that the LM leaves with more than ``cfg.refit_fraction`` = 2 % of their data
     unexplained, or with a cost above ``cfg.refit_cost`` = 30 times the median pixel's (a
     near-mirror pixel explained by a wide lobe leaves only 1-2 % of its strong signal unexplained,
-    at thousands of times the truth's cost; TILE's grout, a weak wide lobe traded for diffuse,
-    0.2-0.5 % at a fraction of the median pixel's cost), get restarts (those flagged by their cost alone get the LM
+    at thousands of times the truth's cost), get restarts (those flagged by their cost alone get the LM
     iterations once more first, all that a third of them need at 256): a normal search
     (:func:`paper_repro.lm.search_normals`) around the starting normal, the same refined for a
     near-mirror lobe (:func:`paper_repro.lm.refine_normals`) and a search of the lobe's shape
@@ -181,8 +181,12 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     diffuse albedo above ``cfg.refit_albedo`` = 1 in some channel (brighter than a perfect white
     diffuser in the calibration's units, App. A) get the lobe search and the LM iterations:
     there a glossy lobe's tail has been traded for diffuse, at hundreds of times the truth's
-    cost yet under 2 % of the data unexplained. Both kinds then get the LM iterations once more,
-    and the bright ones the lobe search once more (the LM can walk a pixel into the trade).
+    cost yet under 2 % of the data unexplained. So do the other pixels that leave more than
+    ``cfg.lobe_fraction`` = 0.2 % unexplained: TILE's grout, a weak wide lobe (a_s 0.05, sigma
+    0.25) traded for diffuse (a_d 0.85, sigma 0.09), leaves 0.2-0.5 % at a fraction of the median
+    pixel's cost (the full restarts on those cost 40 s more on the 1024 x 1024 bench). The
+    restarted and the bright then get the LM iterations once more, and the bright ones the lobe
+    search once more (the LM can walk a pixel into the trade). ``lobe_fraction = None``,
     ``refit_cost = None`` and ``flat_restarts = False`` give the former, faster restarts
     (accuracy and price of each: ``figures/README.md``)."""
     rows = slice(0, m.Z.shape[0]) if rows is None else rows
@@ -241,7 +245,8 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         if cfg.flat_restarts:  # where the start grid does not already hold the flat normal's neighbourhood
             far = np.abs(start[:, 8:10]).max(-1) > FLAT_RESTART_DISTANCE
             in_blocks(np.flatnonzero(unexplained() & far), flat_restarts)
-        in_blocks(np.flatnonzero(bright() & ~unexplained()), lobe_restart)
+        faint = lambda: np.zeros(len(th), bool) if cfg.lobe_fraction is None else frac > cfg.lobe_fraction
+        in_blocks(np.flatnonzero((bright() | faint()) & ~unexplained()), lobe_restart)
         in_blocks(np.flatnonzero(unexplained() | bright()), lm_steps)  # the LM goes on
         in_blocks(np.flatnonzero(bright()), lobe_restart)
     return th

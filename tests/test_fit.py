@@ -231,9 +231,9 @@ def test_restarts_catch_the_diffuse_for_tail_trade(captures, monitor):
     """PYNCHON at 256 ended 439 pixels at a_d = 2 (the bound), their lobe narrowed and its tail
     traded for diffuse: hundreds of times the truth's cost, yet under 2 % of the data
     unexplained. Started there (every other pixel at the truth), the per-pixel stage flags them
-    by a_d > 1 (and by their cost against the median pixel's, and by the data they leave
-    unexplained) and the restarts bring them back; with the first two flags off and the third at
-    its former 2 %, most stay at the bound."""
+    by a_d > 1 (and by their cost against the median pixel's, and by the 0.2 % of their data
+    left unexplained) and the restarts bring them back; with the three flags off most stay at
+    the bound."""
     _, pyn, _ = captures
     emission, _ = monitor
     m, truth = fit.measurements(pyn), evaluate.truth_theta(pyn)
@@ -243,16 +243,15 @@ def test_restarts_catch_the_diffuse_for_tail_trade(captures, monitor):
     err = lambda cfg: evaluate.relative_errors(fit.fit_pixels(m, start, 4, emission, cfg)[idx, :3], truth[idx, :3])
     for cfg in (fit.FitConfig(), fit.FitConfig(refit_albedo=np.inf)):
         assert np.max(err(cfg)) < 0.05
-    assert np.median(err(fit.FitConfig(refit_albedo=np.inf, refit_cost=None, refit_fraction=0.02))) > 1.0
+    assert np.median(err(fit.FitConfig(refit_albedo=np.inf, refit_cost=None, lobe_fraction=None))) > 1.0
 
 
 def test_restarts_catch_the_tail_for_diffuse_trade(captures, monitor):
     """CRUMPLED's tape at 256 ended pixels with no diffuse and a wide, heavy-tailed lobe: 1-2 % of
-    the data unexplained, under the former 2 % ``refit_fraction`` flag, at thousands of times the
-    truth's cost. Started there (every other pixel at the truth), the per-pixel stage flags them
-    by their cost against the median pixel's (``refit_cost`` = 30; and now by the 0.2 %
-    fraction) and the restarts bring them back; without the cost flag and with the 2 % fraction
-    most keep a_d = 0."""
+    the data unexplained, under the ``refit_fraction`` flag, at thousands of times the truth's
+    cost. Started there (every other pixel at the truth), the per-pixel stage flags them by their
+    cost against the median pixel's (``refit_cost`` = 30; and by the 0.2 % ``lobe_fraction``)
+    and the restarts bring them back; without those flags most keep a_d = 0."""
     _, pyn, _ = captures
     emission, _ = monitor
     m, truth = fit.measurements(pyn), evaluate.truth_theta(pyn)
@@ -262,15 +261,16 @@ def test_restarts_catch_the_tail_for_diffuse_trade(captures, monitor):
     err = lambda cfg: evaluate.relative_errors(fit.fit_pixels(m, start, 4, emission, cfg)[idx, :3], truth[idx, :3])
     for cfg in (fit.FitConfig(), fit.FitConfig(flat_restarts=False)):
         assert np.max(err(cfg)) < 0.2
-    assert np.median(err(fit.FitConfig(refit_cost=None, refit_fraction=0.02))) > 0.9
+    assert np.median(err(fit.FitConfig(refit_cost=None, lobe_fraction=None))) > 0.9
 
 
-def test_restarts_catch_a_weak_wide_lobe_traded_for_diffuse(captures, monitor):
+def test_lobe_search_catches_a_weak_wide_lobe_traded_for_diffuse(captures, monitor):
     """TILE's grout at 256 (a_d 0.7, a weak wide lobe: a_s 0.053, sigma 0.25) ended with the lobe
     traded for diffuse (a_d 0.85, a_s 0.01, sigma 0.09): 0.2-0.5 % of the data unexplained, at a
     fraction of the median pixel's cost. Such pixels put into PYNCHON's data (the model's spectra
-    of the grout plus the capture's own noise and model gap) and started there: the restarts at
-    ``refit_fraction`` = 0.2 % bring a_d back; at the former 2 % they stay traded."""
+    of the grout plus the capture's own noise and model gap) and started there: the lobe search
+    where more than ``lobe_fraction`` = 0.2 % is unexplained brings a_d back; without it they
+    stay traded."""
     _, pyn, _ = captures
     emission, _ = monitor
     m, truth = fit.measurements(pyn), evaluate.truth_theta(pyn)
@@ -283,7 +283,7 @@ def test_restarts_catch_a_weak_wide_lobe_traded_for_diffuse(captures, monitor):
     start[idx] = model.pack(np.array([0.846, 0.836, 0.749]), np.full(3, 0.011), 0.086, 2.1, np.zeros(2))
     err = lambda cfg: evaluate.relative_errors(fit.fit_pixels(grout, start, 4, emission, cfg)[idx, :3], theta[idx, :3])
     assert np.median(err(fit.FitConfig())) < 0.15
-    assert np.median(err(fit.FitConfig(refit_fraction=0.02))) > 0.25
+    assert np.median(err(fit.FitConfig(lobe_fraction=None))) > 0.25
 
 
 def test_flat_restarts_catch_a_normal_started_far_off(captures, monitor):
