@@ -13,7 +13,8 @@ Subcommands:
 * ``paper-repro calibrate --photo PHOTO.exr --aspect A --meters-per-unit M --out geometry.yaml``:
   the geometric calibration (App. A), the ``setup`` for ``paper-repro import``;
   ``paper-repro fit STORE --monitor monitor.json --out RESULT`` the reconstruction (Sec. 7;
-  ``--basic-restarts``: the per-pixel stage without its cost flag, flat-normal searches and faint-misfit lobe searches);
+  ``--basic-restarts``: the per-pixel stage without its cost flag, flat-normal searches and
+  lobe searches at 0.2 % unexplained);
   ``paper-repro evaluate RESULT --truth STORE`` its accuracy (JSON); ``paper-repro export RESULT
   --out DIR`` its EXR textures.
 * ``paper-repro data verify``: the stores listed in ``data_manifest.yaml`` against its statistics.
