@@ -168,10 +168,10 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
 
     Pixels that the LM leaves with more than ``cfg.refit_fraction`` = 2 % of their data
     unexplained, or with a cost above ``cfg.refit_cost`` = 30 times the median pixel's (a
-    near-mirror pixel explained by a wide lobe leaves only 1-2 % of its strong signal unexplained,
-    at thousands of times the truth's cost), get restarts (those flagged by their cost alone get the LM
-    iterations once more first, all that a third of them need at 256): a normal search
-    (:func:`paper_repro.lm.search_normals`) around the starting normal, the same refined for a
+    near-mirror pixel explained by a wide lobe leaves only 1-2 % of its strong signal
+    unexplained, at thousands of times the truth's cost), get restarts (those flagged by their
+    cost alone get the LM iterations once more first, all that a third of them need at 256): a
+    normal search (:func:`paper_repro.lm.search_normals`) around the starting normal, the same refined for a
     near-mirror lobe (:func:`paper_repro.lm.refine_normals`) and a search of the lobe's shape
     (:func:`paper_repro.lm.search_lobe`), each followed by the LM iterations; the best of the
     three replaces the pixel's fit if it ends lower. With ``cfg.flat_restarts``, those still
@@ -184,9 +184,9 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     cost yet under 2 % of the data unexplained. So do the other pixels that leave more than
     ``cfg.lobe_fraction`` = 0.2 % unexplained: TILE's grout, a weak wide lobe (a_s 0.05, sigma
     0.25) traded for diffuse (a_d 0.85, sigma 0.09), leaves 0.2-0.5 % at a fraction of the median
-    pixel's cost (the full restarts on those cost 40 s more on the 1024 x 1024 bench). The
-    restarted and the bright then get the LM iterations once more, and the bright ones the lobe
-    search once more (the LM can walk a pixel into the trade). ``lobe_fraction = None``,
+    pixel's cost (there the full restarts gain little more and cost more). The restarted and the
+    bright ones then get the LM iterations once more, and the bright ones the lobe search once
+    more (the LM can walk a pixel into the trade). ``lobe_fraction = None``,
     ``refit_cost = None`` and ``flat_restarts = False`` give the former, faster restarts
     (accuracy and price of each: ``figures/README.md``)."""
     rows = slice(0, m.Z.shape[0]) if rows is None else rows
