@@ -227,6 +227,14 @@ def test_reconstruction_against_ground_truth(captures, monitor, tmp_path):
         fit.reconstruct(pyn, emission, SMALL, out=tmp_path / "r.zarr", progress=False)
 
 
+def _started_pixels(captures, monitor):
+    """PYNCHON 32's measurements, its true unknowns, the calibrated emission and the 16 pixels
+    (every 64th from the 8th) that the restart tests start away from the truth."""
+    _, pyn, _ = captures
+    emission, _ = monitor
+    return fit.measurements(pyn), evaluate.truth_theta(pyn), emission, np.arange(7, 1024, 64)
+
+
 def test_restarts_catch_the_diffuse_for_tail_trade(captures, monitor):
     """PYNCHON at 256 ended 439 pixels at a_d = 2 (the bound), their lobe narrowed and its tail
     traded for diffuse: hundreds of times the truth's cost, yet under 2 % of the data
@@ -234,10 +242,7 @@ def test_restarts_catch_the_diffuse_for_tail_trade(captures, monitor):
     by a_d > 1 (and by their cost against the median pixel's, and by the 0.2 % of their data
     left unexplained) and the restarts bring them back; with the three flags off most stay at
     the bound."""
-    _, pyn, _ = captures
-    emission, _ = monitor
-    m, truth = fit.measurements(pyn), evaluate.truth_theta(pyn)
-    idx = np.arange(7, 1024, 64)
+    m, truth, emission, idx = _started_pixels(captures, monitor)
     start = truth.copy()
     start[idx, :3], start[idx, 3:6], start[idx, 6], start[idx, 7] = 2.0, 0.85 * truth[idx, 3:6], truth[idx, 6] - 0.75, -2.6
     err = lambda cfg: evaluate.relative_errors(fit.fit_pixels(m, start, 4, emission, cfg)[idx, :3], truth[idx, :3])
@@ -252,10 +257,7 @@ def test_restarts_catch_the_tail_for_diffuse_trade(captures, monitor):
     cost. Started there (every other pixel at the truth), the per-pixel stage flags them by their
     cost against the median pixel's (``refit_cost`` = 30; and by the 0.2 % ``lobe_fraction``)
     and the restarts bring them back; without those flags most keep a_d = 0."""
-    _, pyn, _ = captures
-    emission, _ = monitor
-    m, truth = fit.measurements(pyn), evaluate.truth_theta(pyn)
-    idx = np.arange(7, 1024, 64)
+    m, truth, emission, idx = _started_pixels(captures, monitor)
     start = truth.copy()
     start[idx, :3], start[idx, 6], start[idx, 7] = 0.0, truth[idx, 6] + np.log(5.0), lm.BOUNDS[model.LOG_GAMMA_M1][1]
     err = lambda cfg: evaluate.relative_errors(fit.fit_pixels(m, start, 4, emission, cfg)[idx, :3], truth[idx, :3])
@@ -271,10 +273,7 @@ def test_lobe_search_catches_a_weak_wide_lobe_traded_for_diffuse(captures, monit
     of the grout plus the capture's own noise and model gap) and started there: the lobe search
     where more than ``lobe_fraction`` = 0.2 % is unexplained brings a_d back; without it they
     stay traded."""
-    _, pyn, _ = captures
-    emission, _ = monitor
-    m, truth = fit.measurements(pyn), evaluate.truth_theta(pyn)
-    idx = np.arange(7, 1024, 64)
+    m, truth, emission, idx = _started_pixels(captures, monitor)
     theta = truth.copy()
     theta[idx] = model.pack(np.array([0.7, 0.68, 0.6]), np.full(3, 0.053), 0.25, 1.6, np.zeros(2))
     spectrum = lambda t: np.asarray(model.spectrum(jnp.asarray(t, jnp.float32), fit._pre(m, emission))).reshape(m.Z.shape)
@@ -291,10 +290,7 @@ def test_flat_restarts_catch_a_normal_started_far_off(captures, monitor):
     outside the restart grid around it. Started there (normal x + 0.45, every other pixel at the
     truth), the restarts around the start miss them; the normal searches around the flat normal
     (``flat_restarts``, for starts farther than 0.125 from it) find them."""
-    _, pyn, _ = captures
-    emission, _ = monitor
-    m, truth = fit.measurements(pyn), evaluate.truth_theta(pyn)
-    idx = np.arange(7, 1024, 64)
+    m, truth, emission, idx = _started_pixels(captures, monitor)
     start = truth.copy()
     start[idx, model.N_X] += 0.45
     err = lambda cfg: np.abs(fit.fit_pixels(m, start, 4, emission, cfg)[idx, 8:10] - truth[idx, 8:10]).max(-1)
