@@ -186,7 +186,11 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     0.25) traded for diffuse (a_d 0.85, sigma 0.09), leaves 0.2-0.5 % at a fraction of the median
     pixel's cost (there the full restarts gain little more and cost more). The restarted and the
     bright ones then get the LM iterations once more, and the bright ones the lobe search once
-    more (the LM can walk a pixel into the trade). ``lobe_fraction = None``,
+    more (the LM can walk a pixel into the trade). Those flagged by their unexplained data that
+    are still flagged at the end get the other order from the first LM round's fit (the LM
+    iterations, the restarts, the LM iterations), kept where it ends lower: either order can walk
+    a near-mirror lobe to the a_s bound, 3 (BLUEBOOK 128: two pixels each way; at the grazing
+    view such a pixel takes the whole image to 8 dB). ``lobe_fraction = None``,
     ``refit_cost = None`` and ``flat_restarts = False`` give the former, faster restarts
     (accuracy and price of each: ``figures/README.md``)."""
     rows = slice(0, m.Z.shape[0]) if rows is None else rows
@@ -209,6 +213,16 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
             t, c = np.asarray(t)[:n], np.asarray(c)[:n]
             keep = c < cost[part_idx]
             th[part_idx[keep]], cost[part_idx[keep]], frac[part_idx[keep]] = t[keep], c[keep], f[keep]
+
+    def tried(idx, state, *steps):
+        """Runs ``steps`` on the pixels ``idx`` from ``state`` (theta, cost, fraction) instead of
+        their fit; keeps what ends lower than that fit."""
+        fitted = th[idx], cost[idx], frac[idx]
+        th[idx], cost[idx], frac[idx] = state
+        for step in steps:
+            in_blocks(idx, step)
+        worse = cost[idx] >= fitted[1]
+        th[idx[worse]], cost[idx[worse]], frac[idx[worse]] = (a[worse] for a in fitted)
 
     def best_run(starts, sub_data, sub_pre):
         runs = [lm.lm_pixels(c, sub_data, sub_pre, pri, iterations) for c in starts]
@@ -237,10 +251,9 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         costly = lambda: cost > limit * np.median(cost)
         unexplained = lambda: (frac > cfg.refit_fraction) | costly()
         bright = lambda: th[:, model.A_D].max(-1) > cfg.refit_albedo
-        # the costly pixels with little unexplained go on first; the others restart from where the
-        # first LM round left them (more LM there can walk a lobe to a_s = 3, a basin the restarts,
-        # which keep its shape, do not leave: a BLUEBOOK 128 pixel, grazing view 28.7 -> 7.9 dB)
         in_blocks(np.flatnonzero(costly() & (frac <= cfg.refit_fraction)), lm_steps)
+        more = np.flatnonzero(frac > cfg.refit_fraction)  # these restart from the first round's fit
+        first = th[more], cost[more], frac[more]
         in_blocks(np.flatnonzero(unexplained()), restarts)
         if cfg.flat_restarts:  # where the start grid does not already hold the flat normal's neighbourhood
             far = np.abs(start[:, 8:10]).max(-1) > FLAT_RESTART_DISTANCE
@@ -249,6 +262,11 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         in_blocks(np.flatnonzero((bright() | faint()) & ~unexplained()), lobe_restart)
         in_blocks(np.flatnonzero(unexplained() | bright()), lm_steps)  # the LM goes on
         in_blocks(np.flatnonzero(bright()), lobe_restart)
+        # where that leaves them unexplained, the other order from the first round's fit: more LM,
+        # then the restarts (either order can end a lobe at a_s = 3, a basin the restarts, which
+        # keep the lobe's shape, do not leave: BLUEBOOK 128, two pixels each way)
+        again = unexplained()[more]
+        tried(more[again], [a[again] for a in first], lm_steps, restarts, lm_steps)
     return th
 
 

@@ -1,12 +1,17 @@
 """The reconstruction (Sec. 7, App. A, D, E): priors, LM, initial guess, monitor calibration,
 the multi-resolution fit against the simulator's ground truth, result stores and the CLI."""
 
+import json
+from pathlib import Path
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from paper_repro import calibration, evaluate, fit, initial, lm, model, priors, results, store
+from paper_repro.emission import MonitorEmission
+from paper_repro.setup import Setup
 
 SMALL = fit.FitConfig(stages=((8, 12), (16, 3)), high_res=(32, 4))
 """The paper's scheme scaled down to a 32 x 32 capture (coupled 8 and 16, per pixel at 32)."""
@@ -297,6 +302,21 @@ def test_flat_restarts_catch_a_normal_started_far_off(captures, monitor):
     assert np.median(err(fit.FitConfig(flat_restarts=False))) > 0.1
     assert np.max(err(fit.FitConfig())) < 0.01
 
+
+def test_restarts_try_both_orders_where_one_ends_a_lobe_at_the_bound():
+    """Four near-mirror pixels of BLUEBOOK's 128 fit (a_s 0.92-1.18, sigma 0.008-0.012; their
+    measurements and coupled-stage starts stored in ``tests/data``), started with a_d at its
+    bound 2 and the normal up to 0.1 off: more LM before the restarts walks the first two to the
+    a_s bound 3, restarts from the first round's fit walk the last two there (a basin the
+    restarts, which keep the lobe's shape, do not leave; in the grazing view such a pixel took
+    BLUEBOOK 128 to 7.9 dB). Trying the other order where the first leaves a pixel unexplained
+    brings all four off the bound, and the last two to their truth."""
+    f = np.load(Path(__file__).parent / "data" / "bluebook_128_restart_pixels.npz")
+    m = fit.Measurements(f["Z"], f["mask"], f["points"], f["frequencies"], Setup.from_dict(json.loads(str(f["setup"]))))
+    theta = fit.fit_pixels(m, f["start"], 4, MonitorEmission(**json.loads(str(f["emission"]))), fit.FitConfig())
+    a_s = theta[:, model.A_S].max(-1)
+    assert a_s.max() < 2.0
+    assert np.max(evaluate.relative_errors(theta[2:, model.A_S], f["truth"][2:, model.A_S])) < 0.1
 
 def test_interrupted_fit_resumes_from_saved_bands(captures, monitor, tmp_path):
     """Bands of the per-pixel stage already in the work directory are not fitted again."""
