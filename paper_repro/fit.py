@@ -34,6 +34,29 @@ FLAT_RESTART_DISTANCE = 0.125
 farther than this from it (in x or y): half the radius of :func:`paper_repro.lm.search_normals`'
 grid, within which the search around the start already covers the flat normal's neighbourhood."""
 
+FIT_MODULES = ("fit", "lm", "model", "priors", "upsample", "initial", "blocks", "fresnel", "gaussians", "diffuse", "specular",
+               "patterns", "emission", "setup", "store", "_checks", "results")
+"""The modules of ``paper_repro`` that a fit runs: every one that importing this module imports,
+and :mod:`paper_repro.results`, which writes its store."""
+
+
+def code_fingerprint() -> str:
+    """The first 16 hex digits of the SHA-256 of :data:`FIT_MODULES`' source: result stores
+    record it, so that :meth:`paper_repro.pipeline.Workspace.result` refits a sample once the
+    fitting code has changed (its settings alone would not tell)."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for name in FIT_MODULES:
+        h.update((Path(__file__).parent / f"{name}.py").read_bytes())
+    return h.hexdigest()[:16]
+
+
+FEW = 128
+"""Pixels per block where :func:`fit_pixels` tries the other order (0-6 pixels per band of the
+1024 bench's per-pixel stage: a block of :data:`paper_repro.blocks.BLOCK` each would cost it
+about 10 s)."""
+
 
 @dataclass(frozen=True)
 class FitConfig:
@@ -187,10 +210,10 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     pixel's cost (there the full restarts gain little more and cost more). The restarted and the
     bright ones then get the LM iterations once more, and the bright ones the lobe search once
     more (the LM can walk a pixel into the trade). Those flagged by their unexplained data that
-    are still flagged at the end get the other order from the first LM round's fit (the LM
-    iterations, the restarts, the LM iterations), kept where it ends lower: either order can walk
-    a near-mirror lobe to the a_s bound, 3 (BLUEBOOK 128: two pixels each way; at the grazing
-    view such a pixel takes the whole image to 8 dB). ``lobe_fraction = None``,
+    end still flagged with a_s at its bound (3, :data:`paper_repro.lm.MAX_ALBEDO`) get the other
+    order from the first LM round's fit (the LM iterations, the restarts, the LM iterations),
+    kept where it ends lower: either order can walk a near-mirror lobe there (BLUEBOOK 128: two
+    pixels each way; at the grazing view one such pixel takes the image's PSNR to 8 dB). ``lobe_fraction = None``,
     ``refit_cost = None`` and ``flat_restarts = False`` give the former, faster restarts
     (accuracy and price of each: ``figures/README.md``)."""
     rows = slice(0, m.Z.shape[0]) if rows is None else rows
@@ -200,13 +223,13 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     start = np.asarray(theta, np.float32)
     th, cost, frac = start.copy(), np.full(len(start), np.inf, np.float32), np.full(len(start), np.inf, np.float32)
 
-    def in_blocks(todo, step):
+    def in_blocks(todo, step, block=blocks.BLOCK):
         """``step(idx, sub_data, sub_pre) -> (theta, cost)`` on the pixels ``todo`` in blocks of
-        :data:`paper_repro.blocks.BLOCK` (the last padded); keeps what lowers a pixel's cost."""
-        for i in range(0, len(todo), blocks.BLOCK):
-            part_idx = todo[i : i + blocks.BLOCK]
+        ``block`` (the last padded); keeps what lowers a pixel's cost."""
+        for i in range(0, len(todo), block):
+            part_idx = todo[i : i + block]
             n = len(part_idx)
-            idx = blocks.padded(part_idx)
+            idx = blocks.padded(part_idx, block)
             sub_data, sub_pre = blocks.take(data, idx), pre._replace(pixels=blocks.take(pre.pixels, idx))
             t, c = step(idx, sub_data, sub_pre)
             f = np.asarray(lm.data_fraction(t, sub_data, sub_pre))[:n]
@@ -219,8 +242,8 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         their fit; keeps what ends lower than that fit."""
         fitted = th[idx], cost[idx], frac[idx]
         th[idx], cost[idx], frac[idx] = state
-        for step in steps:
-            in_blocks(idx, step)
+        for step in steps:  # on small blocks: a band holds a few such pixels (a compiled shape more)
+            in_blocks(idx, step, FEW)
         worse = cost[idx] >= fitted[1]
         th[idx[worse]], cost[idx[worse]], frac[idx[worse]] = (a[worse] for a in fitted)
 
@@ -262,10 +285,10 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         in_blocks(np.flatnonzero((bright() | faint()) & ~unexplained()), lobe_restart)
         in_blocks(np.flatnonzero(unexplained() | bright()), lm_steps)  # the LM goes on
         in_blocks(np.flatnonzero(bright()), lobe_restart)
-        # where that leaves them unexplained, the other order from the first round's fit: more LM,
-        # then the restarts (either order can end a lobe at a_s = 3, a basin the restarts, which
-        # keep the lobe's shape, do not leave: BLUEBOOK 128, two pixels each way)
-        again = unexplained()[more]
+        # where that leaves them unexplained with a_s at its bound, the other order from the first
+        # round's fit: more LM, then the restarts (either order can end a lobe there, a basin the
+        # restarts, which keep the lobe's shape, do not leave: BLUEBOOK 128, two pixels each way)
+        again = (unexplained() & (th[:, model.A_S].max(-1) >= 0.99 * lm.MAX_ALBEDO[1]))[more]
         tried(more[again], [a[again] for a in first], lm_steps, restarts, lm_steps)
     return th
 
@@ -411,7 +434,7 @@ def reconstruct(ds: xr.Dataset, emission: MonitorEmission, cfg: FitConfig = FitC
     timings["total"] = time.perf_counter() - t0
 
     attrs = {"capture": {k: ds.attrs.get(k) for k in ("sample", "size", "seed", "generator") if k in ds.attrs},
-             "setup": ds.attrs["setup"], "emission": dataclasses.asdict(emission), "settings": json.loads(json.dumps(cfg.as_dict(), default=str)),
+             "setup": ds.attrs["setup"], "emission": dataclasses.asdict(emission), "settings": json.loads(json.dumps(cfg.as_dict(), default=str)), "code": code_fingerprint(),
              "stages": {"coupled": [list(s) for s in coupled], "per_pixel": [hi, hi_iters]}, "timings_s": timings}
     res = results.result_dataset(maps(theta_full, full), ds.x.values, ds.y.values, attrs)
     if out is not None:

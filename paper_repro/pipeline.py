@@ -130,8 +130,9 @@ class Workspace:
 
     def result(self, name: str):
         """The fitted maps of sample ``name`` (Sec. 7), refitted when the capture, the
-        calibration or the fit's settings changed."""
-        from .fit import FitConfig, reconstruct
+        calibration, the fit's settings or its code (:func:`paper_repro.fit.code_fingerprint`)
+        changed."""
+        from .fit import FitConfig, code_fingerprint, reconstruct
         from .results import open_result
 
         ds = self.capture(name)
@@ -140,7 +141,7 @@ class Workspace:
         path = self.result_path(name)
         settings = json.loads(json.dumps(FitConfig().as_dict(), default=str))
         stale = _mtime(path) < max(_mtime(self.capture_path(name)), _mtime(self.monitor_path(screen)))
-        if stale or open_result(path).attrs.get("settings") != settings:
+        if stale or any(open_result(path).attrs.get(k) != v for k, v in (("settings", settings), ("code", code_fingerprint()))):
             self._say(f"fitting {name}")
             path.parent.mkdir(parents=True, exist_ok=True)
             reconstruct(ds, emission, out=path, overwrite=True, progress=self.progress)

@@ -5,8 +5,9 @@ Schema (``attrs['kind'] == 'result'``): ``a_d``, ``a_s`` (y, x, channel) diffuse
 albedo (``a_s`` at normal incidence: the capture's Fresnel factor cancelled, Sec. 5.2;
 ``a_s_observed`` before), ``sigma`` and ``gamma`` (y, x) glossiness and kurtosis, ``normal``
 (y, x, component) unit normals in the sample frame, and ``theta`` (y, x, unknown) the raw
-unknowns of :data:`paper_repro.model.UNKNOWNS`. Attributes: the fit settings, the monitor
-emission, the capture's geometry, stage timings, ``schema_version``.
+unknowns of :data:`paper_repro.model.UNKNOWNS`. Attributes: the fit settings, the fitting
+code's fingerprint (``code``, :func:`paper_repro.fit.code_fingerprint`), the monitor emission,
+the capture's geometry, stage timings, ``schema_version``.
 """
 
 from __future__ import annotations

@@ -2,6 +2,8 @@
 the multi-resolution fit against the simulator's ground truth, result stores and the CLI."""
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import jax
@@ -318,6 +320,14 @@ def test_restarts_try_both_orders_where_one_ends_a_lobe_at_the_bound():
     assert a_s.max() < 2.0
     assert np.max(evaluate.relative_errors(theta[2:, model.A_S], f["truth"][2:, model.A_S])) < 0.1
 
+def test_code_fingerprint_covers_the_modules_a_fit_imports():
+    """Every ``paper_repro`` module that importing the fit imports is in ``FIT_MODULES``, whose
+    source the result stores' ``code`` attribute hashes."""
+    code = "import sys, paper_repro.fit; print(*sorted(m for m in sys.modules if m.startswith('paper_repro.')))"
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert {m.removeprefix("paper_repro.") for m in loaded} <= set(fit.FIT_MODULES)
+    assert len(fit.code_fingerprint()) == 16
+
 def test_interrupted_fit_resumes_from_saved_bands(captures, monitor, tmp_path):
     """Bands of the per-pixel stage already in the work directory are not fitted again."""
     _, pyn, _ = captures
@@ -383,7 +393,9 @@ def test_cli_calibrate_fit_evaluate_export(captures, tmp_path, capsys):
     assert calibration.load_emission(mon).c_E == pytest.approx(1 / 1.5, rel=0.03)
     assert cli.main(["fit", str(d / "pynchon_32.zarr"), "--monitor", str(mon), "--out", str(tmp_path / "r.zarr"), "--per-pixel-size", "32",
                      "--basic-restarts", "--quiet"]) == 0
-    settings = results.open_result(tmp_path / "r.zarr").attrs["settings"]
+    attrs = results.open_result(tmp_path / "r.zarr").attrs
+    settings = attrs["settings"]
+    assert attrs["code"] == fit.code_fingerprint()
     assert settings["refit_cost"] is None and not settings["flat_restarts"] and settings["high_res"][0] == 32
     capsys.readouterr()
     assert cli.main(["evaluate", str(tmp_path / "r.zarr"), "--truth", str(d / "pynchon_32.zarr"), "--no-relight"]) == 0

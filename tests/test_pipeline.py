@@ -46,6 +46,10 @@ def test_made_once_and_remade_when_stale(tmp_path):
     os.utime(ws.monitor_path("desktop"), ns=(later, later))  # a newer calibration: the fit is stale
     ws.metrics("pynchon")
     assert all(p.stat().st_mtime_ns > made[p] for p in made)
+    made = {p: p.stat().st_mtime_ns for p in made}
+    zarr.open_group(str(ws.result_path("pynchon")), mode="r+").attrs["code"] = "0" * 16  # other fitting code
+    ws.metrics("pynchon")
+    assert all(p.stat().st_mtime_ns > made[p] for p in made)
     # a capture simulated with another camera (here: one photosite per data pixel) is simulated again
     group = zarr.open_group(str(ws.capture_path("pynchon")), mode="r+")
     group.attrs["camera"] = {**group.attrs["camera"], "photosites_across": None, "binning": 1.0}
