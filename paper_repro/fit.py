@@ -52,12 +52,6 @@ def code_fingerprint() -> str:
     return h.hexdigest()[:16]
 
 
-FEW = 128
-"""Pixels per block where :func:`fit_pixels` tries the other order (0-6 pixels per band of the
-1024 bench's per-pixel stage: a block of :data:`paper_repro.blocks.BLOCK` each would cost it
-about 10 s)."""
-
-
 @dataclass(frozen=True)
 class FitConfig:
     """Settings of the reconstruction; defaults are the paper's (Sec. 7.1 footnote 1, App. D, E)."""
@@ -223,13 +217,13 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     start = np.asarray(theta, np.float32)
     th, cost, frac = start.copy(), np.full(len(start), np.inf, np.float32), np.full(len(start), np.inf, np.float32)
 
-    def in_blocks(todo, step, block=blocks.BLOCK):
+    def in_blocks(todo, step):
         """``step(idx, sub_data, sub_pre) -> (theta, cost)`` on the pixels ``todo`` in blocks of
-        ``block`` (the last padded); keeps what lowers a pixel's cost."""
-        for i in range(0, len(todo), block):
-            part_idx = todo[i : i + block]
+        :data:`paper_repro.blocks.BLOCK` (the last padded); keeps what lowers a pixel's cost."""
+        for i in range(0, len(todo), blocks.BLOCK):
+            part_idx = todo[i : i + blocks.BLOCK]
             n = len(part_idx)
-            idx = blocks.padded(part_idx, block)
+            idx = blocks.padded(part_idx)
             sub_data, sub_pre = blocks.take(data, idx), pre._replace(pixels=blocks.take(pre.pixels, idx))
             t, c = step(idx, sub_data, sub_pre)
             f = np.asarray(lm.data_fraction(t, sub_data, sub_pre))[:n]
@@ -242,8 +236,8 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         their fit; keeps what ends lower than that fit."""
         fitted = th[idx], cost[idx], frac[idx]
         th[idx], cost[idx], frac[idx] = state
-        for step in steps:  # on small blocks: a band holds a few such pixels (a compiled shape more)
-            in_blocks(idx, step, FEW)
+        for step in steps:
+            in_blocks(idx, step)
         worse = cost[idx] >= fitted[1]
         th[idx[worse]], cost[idx[worse]], frac[idx[worse]] = (a[worse] for a in fitted)
 
