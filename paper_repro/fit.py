@@ -41,15 +41,24 @@ and :mod:`paper_repro.results`, which writes its store."""
 
 
 def code_fingerprint() -> str:
-    """The first 16 hex digits of the SHA-256 of :data:`FIT_MODULES`' source: result stores
-    record it, so that :meth:`paper_repro.pipeline.Workspace.result` refits a sample once the
-    fitting code has changed (its settings alone would not tell)."""
+    """The first 16 hex digits of the SHA-256 of :data:`FIT_MODULES`' source, as it was when this
+    module was imported (the code that runs, even if the files change meanwhile): result stores
+    and the resumable work directory record it, so that
+    :meth:`paper_repro.pipeline.Workspace.result` refits a sample once the fitting code has
+    changed (its settings alone would not tell)."""
+    return _FINGERPRINT
+
+
+def _source_hash() -> str:
     import hashlib
 
     h = hashlib.sha256()
     for name in FIT_MODULES:
         h.update((Path(__file__).parent / f"{name}.py").read_bytes())
     return h.hexdigest()[:16]
+
+
+_FINGERPRINT = _source_hash()
 
 
 @dataclass(frozen=True)
@@ -325,7 +334,7 @@ def stage_plan(N: int, cfg: FitConfig) -> tuple[list, tuple]:
 def _config_key(cfg: FitConfig, emission: MonitorEmission, ds: xr.Dataset) -> str:
     import hashlib
 
-    text = json.dumps({"cfg": cfg.as_dict(), "emission": dataclasses.asdict(emission), "sample": ds.attrs.get("sample"),
+    text = json.dumps({"cfg": cfg.as_dict(), "code": code_fingerprint(), "emission": dataclasses.asdict(emission), "sample": ds.attrs.get("sample"),
                        "size": int(ds.sizes["y"]), "seed": ds.attrs.get("seed")}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
