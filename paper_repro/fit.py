@@ -12,6 +12,7 @@ frequency's measurement at its clipping level) are masked, not fitted.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import time
 from dataclasses import dataclass, field
@@ -49,16 +50,7 @@ def code_fingerprint() -> str:
     return _FINGERPRINT
 
 
-def _source_hash() -> str:
-    import hashlib
-
-    h = hashlib.sha256()
-    for name in FIT_MODULES:
-        h.update((Path(__file__).parent / f"{name}.py").read_bytes())
-    return h.hexdigest()[:16]
-
-
-_FINGERPRINT = _source_hash()
+_FINGERPRINT = hashlib.sha256(b"".join((Path(__file__).parent / f"{name}.py").read_bytes() for name in FIT_MODULES)).hexdigest()[:16]
 
 
 @dataclass(frozen=True)
@@ -197,10 +189,10 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     near-mirror pixel explained by a wide lobe leaves only 1-2 % of its strong signal
     unexplained, at thousands of times the truth's cost), get restarts (those flagged by their
     cost alone get the LM iterations once more first, all that a third of them need at 256): a
-    normal search (:func:`paper_repro.lm.search_normals`) around the starting normal, the same refined for a
-    near-mirror lobe (:func:`paper_repro.lm.refine_normals`) and a search of the lobe's shape
-    (:func:`paper_repro.lm.search_lobe`), each followed by the LM iterations; the best of the
-    three replaces the pixel's fit if it ends lower. With ``cfg.flat_restarts``, those still
+    normal search (:func:`paper_repro.lm.search_normals`) around the starting normal, the same
+    refined for a near-mirror lobe (:func:`paper_repro.lm.refine_normals`) and a search of the
+    lobe's shape (:func:`paper_repro.lm.search_lobe`), each followed by the LM iterations; the
+    best of the three replaces the pixel's fit if it ends lower. With ``cfg.flat_restarts``, those still
     flagged whose start normal is farther than :data:`FLAT_RESTART_DISTANCE` from flat get the
     two normal searches once more around the flat normal (the sample is near-planar, Sec. 1: where the coupled stages ended a near-mirror
     pixel's normal far off, the truth lies outside the grid around the start). Pixels with a
@@ -216,8 +208,9 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     end still flagged with a_s at its bound (3, :data:`paper_repro.lm.MAX_ALBEDO`) get the other
     order from the first LM round's fit (the LM iterations, the restarts, the LM iterations),
     kept where it ends lower: either order can walk a near-mirror lobe there (BLUEBOOK 128: two
-    pixels each way; at the grazing view one such pixel takes the image's PSNR to 8 dB). ``lobe_fraction = None``,
-    ``refit_cost = None`` and ``flat_restarts = False`` give the former, faster restarts
+    pixels each way; at the grazing view one such pixel takes the image's PSNR to 8 dB).
+    ``lobe_fraction = None``, ``refit_cost = None`` and ``flat_restarts = False`` give the
+    former, faster restarts
     (accuracy and price of each: ``figures/README.md``)."""
     rows = slice(0, m.Z.shape[0]) if rows is None else rows
     part = Measurements(m.Z[rows], m.mask[rows], m.points[rows], m.frequencies, m.setup)
@@ -332,8 +325,6 @@ def stage_plan(N: int, cfg: FitConfig) -> tuple[list, tuple]:
 
 
 def _config_key(cfg: FitConfig, emission: MonitorEmission, ds: xr.Dataset) -> str:
-    import hashlib
-
     text = json.dumps({"cfg": cfg.as_dict(), "code": code_fingerprint(), "emission": dataclasses.asdict(emission), "sample": ds.attrs.get("sample"),
                        "size": int(ds.sizes["y"]), "seed": ds.attrs.get("seed")}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]

@@ -320,6 +320,7 @@ def test_restarts_try_both_orders_where_one_ends_a_lobe_at_the_bound():
     assert a_s.max() < 2.0
     assert np.max(evaluate.relative_errors(theta[2:, model.A_S], f["truth"][2:, model.A_S])) < 0.1
 
+
 def test_code_fingerprint_covers_the_modules_a_fit_imports():
     """Every ``paper_repro`` module that importing the fit imports is in ``FIT_MODULES``, whose
     source the result stores' ``code`` attribute hashes."""
@@ -327,6 +328,7 @@ def test_code_fingerprint_covers_the_modules_a_fit_imports():
     loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     assert {m.removeprefix("paper_repro.") for m in loaded} <= set(fit.FIT_MODULES)
     assert len(fit.code_fingerprint()) == 16
+
 
 def test_interrupted_fit_resumes_from_saved_bands(captures, monitor, tmp_path):
     """Bands of the per-pixel stage already in the work directory are not fitted again."""
