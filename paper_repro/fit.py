@@ -65,7 +65,10 @@ class FitConfig:
     initial: InitialGuess = field(default_factory=InitialGuess)
     upsample_window: int = 5  # Sec. 7.2
     cg_iterations: int = 60
-    chunk: int = 16384  # pixels per band of the per-pixel stage (one dask task, saved for resuming)
+    # pixels per band of the per-pixel stage (one dask task, saved for resuming): the restarts of
+    # a band's flagged pixels run in padded blocks, so bigger bands waste less on padding (1024:
+    # 4 bands of 128 rows take the stage 10-18 s less than 16 of 32, figures/README.md Sec. 8.1)
+    chunk: int = 65536
     saturation: float = store.CLIP_LEVEL  # photo values at or above this count as clipped
     refit_fraction: float | None = 0.02  # per-pixel stage: restarts where more of the data is unexplained
     lobe_fraction: float | None = 0.002  # per-pixel stage: search the lobe's shape where more of the data is unexplained
