@@ -13,8 +13,8 @@ Subcommands:
 * ``paper-repro calibrate --photo PHOTO.exr --aspect A --meters-per-unit M --out geometry.yaml``:
   the geometric calibration (App. A), the ``setup`` for ``paper-repro import``;
   ``paper-repro fit STORE --monitor monitor.json --out RESULT`` the reconstruction (Sec. 7;
-  ``--basic-restarts``: the per-pixel stage without its cost flag, flat-normal searches and
-  lobe searches at 0.2 % unexplained);
+  ``--basic-restarts``: the per-pixel stage without its cost flag, flat-normal searches, lobe
+  searches at 0.2 % unexplained and neighbour restarts);
   ``paper-repro evaluate RESULT --truth STORE`` its accuracy (JSON); ``paper-repro export RESULT
   --out DIR`` its EXR textures.
 * ``paper-repro data verify``: the stores listed in ``data_manifest.yaml`` against its statistics.
@@ -174,7 +174,7 @@ def _fit(args) -> int:
     emission = load_emission(args.monitor)
     cfg = FitConfig() if args.per_pixel_size is None else FitConfig(high_res=(args.per_pixel_size, FitConfig().high_res[1]))
     if args.basic_restarts:
-        cfg = dataclasses.replace(cfg, lobe_fraction=None, refit_cost=None, flat_restarts=False)
+        cfg = dataclasses.replace(cfg, lobe_fraction=None, refit_cost=None, flat_restarts=False, neighbour_restarts=False)
     res = reconstruct(ds, emission, cfg, out=args.out, overwrite=args.overwrite, progress=not args.quiet)
     print(f"wrote {args.out} ({res.attrs['timings_s']['total']:.1f} s)")
     return 0

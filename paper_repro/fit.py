@@ -35,6 +35,9 @@ FLAT_RESTART_DISTANCE = 0.125
 farther than this from it (in x or y): half the radius of :func:`paper_repro.lm.search_normals`'
 grid, within which the search around the start already covers the flat normal's neighbourhood."""
 
+NEIGHBOURS = tuple((dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx)
+"""Offsets of the 8 neighbours whose fits ``FitConfig.neighbour_restarts`` tries as starts."""
+
 FIT_MODULES = ("fit", "lm", "model", "priors", "upsample", "initial", "blocks", "fresnel", "gaussians", "diffuse", "specular",
                "patterns", "emission", "setup", "store", "_checks", "results")
 """The modules of ``paper_repro`` that a fit runs: every one that importing this module imports,
@@ -75,6 +78,7 @@ class FitConfig:
     refit_cost: float | None = 30.0  # per-pixel stage: also restart where the cost exceeds this times the median pixel's
     flat_restarts: bool = True  # per-pixel stage: normal searches around the flat normal for the still flagged (starts far from it)
     refit_albedo: float = 1.0  # per-pixel stage: search the lobe where a_d exceeds a perfect white diffuser's
+    neighbour_restarts: bool = True  # per-pixel stage: the still flagged start from their neighbours' fits too
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -212,8 +216,13 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     order from the first LM round's fit (the LM iterations, the restarts, the LM iterations),
     kept where it ends lower: either order can walk a near-mirror lobe there (BLUEBOOK 128: two
     pixels each way; at the grazing view one such pixel takes the image's PSNR to 8 dB).
-    ``lobe_fraction = None``, ``refit_cost = None`` and ``flat_restarts = False`` give the
-    former, faster restarts
+    With ``cfg.neighbour_restarts``, those still flagged then start from their 8 neighbours' fits
+    (lobe and normal, :data:`NEIGHBOURS`, within the band; :func:`paper_repro.lm.search_candidates`)
+    and get the LM iterations, kept where they end lower: a normal that the coupled stages
+    smoothed away and that lies outside the restarts' grids (ECO's letter walls, off by 0.47 in
+    n_x) is often found by a neighbour's restarts (ECO 256: capture-view relit PSNR 41.9 -> 47.0 dB).
+    ``lobe_fraction = None``, ``refit_cost = None``, ``flat_restarts = False`` and
+    ``neighbour_restarts = False`` give the former, faster restarts
     (accuracy and price of each: ``figures/README.md``)."""
     rows = slice(0, m.Z.shape[0]) if rows is None else rows
     part = Measurements(m.Z[rows], m.mask[rows], m.points[rows], m.frequencies, m.setup)
@@ -266,6 +275,14 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     def lobe_restart(idx, sub_data, sub_pre):
         return lm.lm_pixels(lm.search_lobe(jnp.asarray(th[idx]), sub_data, sub_pre, pri), sub_data, sub_pre, pri, iterations)
 
+    h, w = part.Z.shape[:2]
+
+    def neighbour_restart(idx, sub_data, sub_pre):  # the 8 neighbours' lobes and normals (within the band)
+        y, x = np.divmod(idx, w)
+        q = np.stack([th[np.clip(y + dy, 0, h - 1) * w + np.clip(x + dx, 0, w - 1), 6:10] for dy, dx in NEIGHBOURS])
+        t0 = lm.search_candidates(jnp.asarray(th[idx]), jnp.asarray(q), sub_data, sub_pre, pri)
+        return lm.lm_pixels(t0, sub_data, sub_pre, pri, iterations)
+
     lm_steps = lambda idx, d, p: lm.lm_pixels(jnp.asarray(th[idx]), d, p, pri, iterations)
     in_blocks(np.arange(len(start)), lm_steps)
     if cfg.refit_fraction is not None:
@@ -289,6 +306,8 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         # restarts, which keep the lobe's shape, do not leave: BLUEBOOK 128, two pixels each way)
         again = (unexplained() & (th[:, model.A_S].max(-1) >= 0.99 * lm.MAX_ALBEDO[1]))[more]
         tried(more[again], [a[again] for a in first], lm_steps, restarts, lm_steps)
+        if cfg.neighbour_restarts:
+            in_blocks(np.flatnonzero(unexplained()), neighbour_restart)
     return th
 
 

@@ -396,13 +396,21 @@ def search_lobe(theta, data: Data, pre: model.Precomputed, pri: Priors, sigma_fa
     plastic) their sigma and kurtosis, and from there the steps find the near-degenerate trade of
     a narrower lobe for more diffuse albedo instead of the wider lobe (measured on PYNCHON's
     scuffs: cost 9e6 -> 4e4 after the search and four LM steps, the truth's own cost)."""
-    mom = Moments.of(data)
     grid = jnp.stack([g.ravel() for g in jnp.meshgrid(jnp.log(jnp.asarray(sigma_factors)), jnp.asarray(log_gamma_m1), indexing="ij")], -1)
+    grid = grid.astype(theta.dtype)
+    q = jnp.broadcast_to(theta[None, :, 6:10], (len(grid),) + theta[:, 6:10].shape)  # (C, P, 4)
+    q = q.at[..., 0].add(grid[:, None, 0]).at[..., 1].set(jnp.broadcast_to(grid[:, None, 1], q.shape[:2]))
+    return search_candidates(theta, q, data, pre, pri)
 
-    def candidate(sg):  # (log sigma shift, log(gamma - 1)) -> theta (P, 10), cost (P,)
-        return best_albedos(theta[:, 6:10].at[:, 0].add(sg[0]).at[:, 1].set(sg[1]), data, pre, pri, mom)
 
-    cands, costs = jax.vmap(candidate)(grid.astype(theta.dtype))  # (C, P, 10), (C, P)
+@jax.jit
+def search_candidates(theta, q, data: Data, pre: model.Precomputed, pri: Priors):
+    """Search over given candidates: per pixel the lowest-cost of ``theta`` (P, 10) and the
+    candidates' non-linear unknowns ``q`` (C, P, 4) = (log sigma, log(gamma - 1), n_x, n_y), each
+    with its albedos solved exactly (:func:`best_albedos`); ``theta`` itself on ties. The
+    per-pixel stage passes the neighbours' fits (:func:`paper_repro.fit.fit_pixels`)."""
+    mom = Moments.of(data)
+    cands, costs = jax.vmap(lambda qc: best_albedos(qc, data, pre, pri, mom))(q)  # (C, P, 10), (C, P)
     cands = jnp.concatenate([theta[None], cands.astype(theta.dtype)])
     costs = jnp.concatenate([pixel_costs(theta, data, pre, pri)[None], costs])
-    return lowest(cands, costs)[0]  # theta itself on ties
+    return lowest(cands, costs)[0]

@@ -321,6 +321,22 @@ def test_restarts_try_both_orders_where_one_ends_a_lobe_at_the_bound():
     assert np.max(evaluate.relative_errors(theta[2:, model.A_S], f["truth"][2:, model.A_S])) < 0.1
 
 
+def test_still_flagged_pixels_start_from_their_neighbours_fits():
+    """A 6 x 5 patch of ECO's 256 fit (measurements and coupled-stage starts stored in
+    ``tests/data``) across a debossed letter's wall, truth normal n_x 0.36: the coupled stages
+    smoothed its middle column to n_x -0.11, outside the restarts' grid, while the column beside
+    it reaches the wall's normal by its own restarts. Those six pixels (a near-mirror lobe,
+    sigma 0.03-0.05, fitted at the a_s bound 3 with 20-90 % of their data unexplained) carried
+    70 % of the squared error of ECO's capture-view relighting (41.9 dB, 47.0 with this restart).
+    Started from the neighbours' fits, they reach it too."""
+    f = np.load(Path(__file__).parent / "data" / "eco_256_wall_patch.npz")
+    m = fit.Measurements(f["Z"], f["mask"], f["points"], f["frequencies"], Setup.from_dict(json.loads(str(f["setup"]))))
+    emission = MonitorEmission(**json.loads(str(f["emission"])))
+    err = lambda cfg: np.abs(fit.fit_pixels(m, f["start"], 4, emission, cfg)[:, 8:10] - f["truth"][:, 8:10]).max(-1).reshape(6, 5)
+    assert np.min(err(fit.FitConfig(neighbour_restarts=False))[:5, 2]) > 0.4
+    assert np.max(err(fit.FitConfig())) < 0.01
+
+
 def test_code_fingerprint_covers_the_modules_a_fit_imports():
     """Every ``paper_repro`` module that importing the fit imports is in ``FIT_MODULES``, whose
     source the result stores' ``code`` attribute hashes."""
