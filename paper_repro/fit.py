@@ -70,7 +70,7 @@ class FitConfig:
     cg_iterations: int = 60
     # pixels per band of the per-pixel stage (one dask task, saved for resuming): the restarts of
     # a band's flagged pixels run in padded blocks, so bigger bands waste less on padding (1024:
-    # 4 bands of 128 rows take the stage 10-18 s less than 16 of 32, figures/README.md Sec. 8.1)
+    # 4 bands of 128 rows took the stage 5-20 s less than 16 of 32, figures/README.md Sec. 8.1)
     chunk: int = 65536
     saturation: float = store.CLIP_LEVEL  # photo values at or above this count as clipped
     refit_fraction: float | None = 0.02  # per-pixel stage: restarts where more of the data is unexplained

@@ -325,10 +325,11 @@ def test_still_flagged_pixels_start_from_their_neighbours_fits():
     """A 6 x 5 patch of ECO's 256 fit (measurements and coupled-stage starts stored in
     ``tests/data``) across a debossed letter's wall, truth normal n_x 0.36: the coupled stages
     smoothed its middle column to n_x -0.11, outside the restarts' grid, while the column beside
-    it reaches the wall's normal by its own restarts. Those six pixels (a near-mirror lobe,
-    sigma 0.03-0.05, fitted at the a_s bound 3 with 20-90 % of their data unexplained) carried
-    70 % of the squared error of ECO's capture-view relighting (41.9 dB, 47.0 with this restart).
-    Started from the neighbours' fits, they reach it too."""
+    it reaches the wall's normal by its own restarts. Five of those six pixels (a near-mirror
+    lobe, sigma 0.03-0.05) were fitted at the a_s bound 3 with 73-89 % of their data unexplained,
+    the worst of the 50 pixels that carried 70 % of the squared error of ECO's capture-view
+    relighting (41.9 dB; 47.0 with this restart). Started from the neighbours' fits, they reach
+    the wall's normal too."""
     f = np.load(Path(__file__).parent / "data" / "eco_256_wall_patch.npz")
     m = fit.Measurements(f["Z"], f["mask"], f["points"], f["frequencies"], Setup.from_dict(json.loads(str(f["setup"]))))
     emission = MonitorEmission(**json.loads(str(f["emission"])))
