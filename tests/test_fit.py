@@ -296,12 +296,13 @@ def test_flat_restarts_catch_a_normal_started_far_off(captures, monitor):
     """CRUMPLED's tape at 256 had pixels whose coupled-stage normal was 0.45 from the truth,
     outside the restart grid around it. Started there (normal x + 0.45, every other pixel at the
     truth), the restarts around the start miss them; the normal searches around the flat normal
-    (``flat_restarts``, for starts farther than 0.125 from it) find them."""
+    (``flat_restarts``, for starts farther than 0.125 from it) find them. (So would the neighbour
+    restarts here, every neighbour being at the truth: they are off in the control.)"""
     m, truth, emission, idx = _started_pixels(captures, monitor)
     start = truth.copy()
     start[idx, model.N_X] += 0.45
     err = lambda cfg: np.abs(fit.fit_pixels(m, start, 4, emission, cfg)[idx, 8:10] - truth[idx, 8:10]).max(-1)
-    assert np.median(err(fit.FitConfig(flat_restarts=False))) > 0.1
+    assert np.median(err(fit.FitConfig(flat_restarts=False, neighbour_restarts=False))) > 0.1
     assert np.max(err(fit.FitConfig())) < 0.01
 
 
