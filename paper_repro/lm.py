@@ -399,7 +399,7 @@ def search_lobe(theta, data: Data, pre: model.Precomputed, pri: Priors, sigma_fa
     grid = jnp.stack([g.ravel() for g in jnp.meshgrid(jnp.log(jnp.asarray(sigma_factors)), jnp.asarray(log_gamma_m1), indexing="ij")], -1)
     grid = grid.astype(theta.dtype)
     q = jnp.broadcast_to(theta[None, :, 6:10], (len(grid),) + theta[:, 6:10].shape)  # (C, P, 4)
-    q = q.at[..., 0].add(grid[:, None, 0]).at[..., 1].set(jnp.broadcast_to(grid[:, None, 1], q.shape[:2]))
+    q = q.at[..., 0].add(grid[:, None, 0]).at[..., 1].set(grid[:, None, 1])
     return search_candidates(theta, q, data, pre, pri)
 
 
