@@ -79,6 +79,8 @@ class FitConfig:
     flat_restarts: bool = True  # per-pixel stage: normal searches around the flat normal for the still flagged (starts far from it)
     refit_albedo: float = 1.0  # per-pixel stage: search the lobe where a_d exceeds a perfect white diffuser's
     neighbour_restarts: bool = True  # per-pixel stage: the still flagged start from their neighbours' fits too
+    neighbour_fraction: float | None = 0.0005  # ... and so do those that leave more of the data unexplained
+    neighbour_passes: int = 2  # rounds of neighbour restarts (the second starts from the first's fits)
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -221,6 +223,9 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     and get the LM iterations, kept where they end lower: a normal that the coupled stages
     smoothed away and that lies outside the restarts' grids (ECO's letter walls, off by 0.47 in
     n_x) is often found by a neighbour's restarts (ECO 256: capture-view relit PSNR 41.9 -> 47.0 dB).
+    So do those that leave more than ``cfg.neighbour_fraction`` = 0.05 % of their data unexplained
+    (a lobe traded for diffuse, as TILE's grout, that a neighbour has untangled: TILE 256 a_d median
+    error 5.3 -> 4.9 %), in ``cfg.neighbour_passes`` = 2 rounds, the second from the first's fits.
     ``lobe_fraction = None``, ``refit_cost = None``, ``flat_restarts = False`` and
     ``neighbour_restarts = False`` give the former, faster restarts
     (accuracy and price of each: ``figures/README.md``)."""
@@ -307,7 +312,9 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         again = (unexplained() & (th[:, model.A_S].max(-1) >= 0.99 * lm.MAX_ALBEDO[1]))[more]
         tried(more[again], [a[again] for a in first], lm_steps, restarts, lm_steps)
         if cfg.neighbour_restarts:
-            in_blocks(np.flatnonzero(unexplained()), neighbour_restart)
+            some = lambda: np.zeros(len(th), bool) if cfg.neighbour_fraction is None else frac > cfg.neighbour_fraction
+            for _ in range(cfg.neighbour_passes):
+                in_blocks(np.flatnonzero(unexplained() | some()), neighbour_restart)
     return th
 
 
