@@ -339,14 +339,14 @@ def test_still_flagged_pixels_start_from_their_neighbours_fits():
     assert np.max(err(fit.FitConfig())) < 0.01
 
 
-
 def test_neighbour_restarts_also_untangle_a_lobe_traded_for_diffuse():
     """A 6 x 6 patch of TILE's 256 fit (measurements and coupled-stage starts stored in
     ``tests/data``): a tile's edge (columns 0-1, a_s 0.53, sigma 0.05) and its grout (columns
-    2-5, a_d 0.66, a weak wide lobe, a_s 0.053, sigma 0.25). The grout ends with the lobe and the
-    diffuse traded (a_d 0.40-0.84, sigma 0.07-0.34) under every flag but ``neighbour_fraction``:
-    more than 0.05 % of its data unexplained. Two rounds of neighbour restarts bring its median
-    a_d error from 16 % to 2.7 % (one round: 3.6 %)."""
+    2-5, a_d 0.66, a weak wide lobe, a_s 0.053, sigma 0.25). Without the neighbour restarts at
+    ``neighbour_fraction`` the grout ends with the lobe and the diffuse traded (a_d 0.40-0.84,
+    sigma 0.07-0.34), 0.05-0.25 % of its data unexplained: under the full restarts' 2 %, and the
+    lobe search at 0.2 % does not untangle the few it reaches. Two rounds of neighbour restarts
+    bring its median a_d error from 16 % to 2.7 % (one round: 3.6 %)."""
     f = np.load(Path(__file__).parent / "data" / "tile_256_grout_patch.npz")
     m = fit.Measurements(f["Z"], f["mask"], f["points"], f["frequencies"], Setup.from_dict(json.loads(str(f["setup"]))))
     emission = MonitorEmission(**json.loads(str(f["emission"])))
@@ -354,6 +354,7 @@ def test_neighbour_restarts_also_untangle_a_lobe_traded_for_diffuse():
     err = lambda cfg: np.median(np.abs(a_d(fit.fit_pixels(m, f["start"], 4, emission, cfg)) / a_d(f["truth"]) - 1))
     assert err(fit.FitConfig(neighbour_fraction=None, neighbour_passes=1)) > 0.1
     assert err(fit.FitConfig()) < 0.05
+
 
 def test_code_fingerprint_covers_the_modules_a_fit_imports():
     """Every ``paper_repro`` module that importing the fit imports is in ``FIT_MODULES``, whose
