@@ -470,10 +470,10 @@ def test_lowest_picks_the_first_of_the_lowest_and_never_nan():
 def test_failure_cases_fail_as_fig11_describes(name, monitor, tmp_path):
     """Fig. 11 (Sec. 8.2), at 64 x 64. The towel (no specular lobe, its pile shadows the screen
     light) fits well enough at the capture view but not at the view turned by 90 degrees, its
-    shadowing mistaken for specularity (measured in a 64 x 64 figure workspace: 40.3 / 28.1 dB,
-    a_s up to 0.24; the former, shallower pile gave 45.5 / 35.4 dB and a_s under 0.04). The
+    shadowing mistaken for specularity (measured at 64 x 64: 39.8 / 27.9 dB,
+    a_s up to 0.19; the former, shallower pile gave 45.5 / 35.4 dB and a_s under 0.04). The
     brushed metal's isotropic sigma lands between its lobe's widths across and along the
-    brushing (0.0075, 0.12), and its highlight is wrong from every view (measured: 16.1 / 9.2
+    brushing (0.0075, 0.12), and its highlight is wrong from every view (measured: 16.1 / 9.3
     dB)."""
     from paper_repro.simulate.capture import simulate
 
