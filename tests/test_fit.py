@@ -247,15 +247,16 @@ def test_restarts_catch_the_diffuse_for_tail_trade(captures, monitor):
     traded for diffuse: hundreds of times the truth's cost, yet under 2 % of the data
     unexplained. Started there (every other pixel at the truth), the per-pixel stage flags them
     by a_d > 1 (and by their cost against the median pixel's, and by the 0.2 % of their data
-    left unexplained) and the restarts bring them back; with the three flags off most stay at
-    the bound."""
+    left unexplained) and the restarts bring them back, with or without the neighbour restarts;
+    with the three flags and the neighbour restarts (every neighbour is at the truth here) off,
+    most stay at the bound."""
     m, truth, emission, idx = _started_pixels(captures, monitor)
     start = truth.copy()
     start[idx, :3], start[idx, 3:6], start[idx, 6], start[idx, 7] = 2.0, 0.85 * truth[idx, 3:6], truth[idx, 6] - 0.75, -2.6
     err = lambda cfg: evaluate.relative_errors(fit.fit_pixels(m, start, 4, emission, cfg)[idx, :3], truth[idx, :3])
-    for cfg in (fit.FitConfig(), fit.FitConfig(refit_albedo=np.inf)):
+    for cfg in (fit.FitConfig(), fit.FitConfig(refit_albedo=np.inf, neighbour_restarts=False)):
         assert np.max(err(cfg)) < 0.05
-    assert np.median(err(fit.FitConfig(refit_albedo=np.inf, refit_cost=None, lobe_fraction=None))) > 1.0
+    assert np.median(err(fit.FitConfig(refit_albedo=np.inf, refit_cost=None, lobe_fraction=None, neighbour_restarts=False))) > 1.0
 
 
 def test_restarts_catch_the_tail_for_diffuse_trade(captures, monitor):
@@ -263,14 +264,15 @@ def test_restarts_catch_the_tail_for_diffuse_trade(captures, monitor):
     the data unexplained, under the ``refit_fraction`` flag, at thousands of times the truth's
     cost. Started there (every other pixel at the truth), the per-pixel stage flags them by their
     cost against the median pixel's (``refit_cost`` = 30; and by the 0.2 % ``lobe_fraction``)
-    and the restarts bring them back; without those flags most keep a_d = 0."""
+    and the restarts bring them back, with or without the neighbour restarts; without those
+    flags and the neighbour restarts (every neighbour is at the truth here) most keep a_d = 0."""
     m, truth, emission, idx = _started_pixels(captures, monitor)
     start = truth.copy()
     start[idx, :3], start[idx, 6], start[idx, 7] = 0.0, truth[idx, 6] + np.log(5.0), lm.BOUNDS[model.LOG_GAMMA_M1][1]
     err = lambda cfg: evaluate.relative_errors(fit.fit_pixels(m, start, 4, emission, cfg)[idx, :3], truth[idx, :3])
-    for cfg in (fit.FitConfig(), fit.FitConfig(flat_restarts=False)):
+    for cfg in (fit.FitConfig(), fit.FitConfig(flat_restarts=False, neighbour_restarts=False)):
         assert np.max(err(cfg)) < 0.2
-    assert np.median(err(fit.FitConfig(refit_cost=None, lobe_fraction=None))) > 0.9
+    assert np.median(err(fit.FitConfig(refit_cost=None, lobe_fraction=None, neighbour_restarts=False))) > 0.9
 
 
 def test_lobe_search_catches_a_weak_wide_lobe_traded_for_diffuse(captures, monitor):
@@ -278,8 +280,9 @@ def test_lobe_search_catches_a_weak_wide_lobe_traded_for_diffuse(captures, monit
     traded for diffuse (a_d 0.85, a_s 0.01, sigma 0.09): 0.2-0.5 % of the data unexplained, at a
     fraction of the median pixel's cost. Such pixels put into PYNCHON's data (the model's spectra
     of the grout plus the capture's own noise and model gap) and started there: the lobe search
-    where more than ``lobe_fraction`` = 0.2 % is unexplained brings a_d back; without it they
-    stay traded."""
+    where more than ``lobe_fraction`` = 0.2 % is unexplained brings a_d back, with or without the
+    neighbour restarts; without it and them (every neighbour is at the truth here) they stay
+    traded."""
     m, truth, emission, idx = _started_pixels(captures, monitor)
     theta = truth.copy()
     theta[idx] = model.pack(np.array([0.7, 0.68, 0.6]), np.full(3, 0.053), 0.25, 1.6, np.zeros(2))
@@ -288,8 +291,9 @@ def test_lobe_search_catches_a_weak_wide_lobe_traded_for_diffuse(captures, monit
     start = theta.copy()
     start[idx] = model.pack(np.array([0.846, 0.836, 0.749]), np.full(3, 0.011), 0.086, 2.1, np.zeros(2))
     err = lambda cfg: evaluate.relative_errors(fit.fit_pixels(grout, start, 4, emission, cfg)[idx, :3], theta[idx, :3])
-    assert np.median(err(fit.FitConfig())) < 0.15
-    assert np.median(err(fit.FitConfig(lobe_fraction=None))) > 0.25
+    for cfg in (fit.FitConfig(), fit.FitConfig(neighbour_restarts=False)):
+        assert np.median(err(cfg)) < 0.15
+    assert np.median(err(fit.FitConfig(lobe_fraction=None, neighbour_restarts=False))) > 0.25
 
 
 def test_flat_restarts_catch_a_normal_started_far_off(captures, monitor):
