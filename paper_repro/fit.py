@@ -302,8 +302,8 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         if cfg.flat_restarts:  # where the start grid does not already hold the flat normal's neighbourhood
             far = np.abs(start[:, 8:10]).max(-1) > FLAT_RESTART_DISTANCE
             in_blocks(np.flatnonzero(unexplained() & far), flat_restarts)
-        faint = lambda: np.zeros(len(th), bool) if cfg.lobe_fraction is None else frac > cfg.lobe_fraction
-        in_blocks(np.flatnonzero((bright() | faint()) & ~unexplained()), lobe_restart)
+        above = lambda fraction: np.zeros(len(th), bool) if fraction is None else frac > fraction  # None: no pixel
+        in_blocks(np.flatnonzero((bright() | above(cfg.lobe_fraction)) & ~unexplained()), lobe_restart)
         in_blocks(np.flatnonzero(unexplained() | bright()), lm_steps)  # the LM goes on
         in_blocks(np.flatnonzero(bright()), lobe_restart)
         # where that leaves them unexplained with a_s at its bound, the other order from the first
@@ -312,9 +312,8 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         again = (unexplained() & (th[:, model.A_S].max(-1) >= 0.99 * lm.MAX_ALBEDO[1]))[more]
         tried(more[again], [a[again] for a in first], lm_steps, restarts, lm_steps)
         if cfg.neighbour_restarts:
-            some = lambda: np.zeros(len(th), bool) if cfg.neighbour_fraction is None else frac > cfg.neighbour_fraction
             for _ in range(cfg.neighbour_passes):
-                in_blocks(np.flatnonzero(unexplained() | some()), neighbour_restart)
+                in_blocks(np.flatnonzero(unexplained() | above(cfg.neighbour_fraction)), neighbour_restart)
     return th
 
 

@@ -310,6 +310,13 @@ def test_flat_restarts_catch_a_normal_started_far_off(captures, monitor):
     assert np.max(err(fit.FitConfig())) < 0.01
 
 
+def _stored_pixels(name):
+    """Pixels stored in ``tests/data/NAME`` (their measurements, coupled-stage starts ``start``
+    and ``truth``): the file, its :class:`paper_repro.fit.Measurements` and the monitor's emission."""
+    f = np.load(Path(__file__).parent / "data" / name)
+    m = fit.Measurements(f["Z"], f["mask"], f["points"], f["frequencies"], Setup.from_dict(json.loads(str(f["setup"]))))
+    return f, m, MonitorEmission(**json.loads(str(f["emission"])))
+
 def test_restarts_try_both_orders_where_one_ends_a_lobe_at_the_bound():
     """Four near-mirror pixels of BLUEBOOK's 128 fit (a_s 0.92-1.18, sigma 0.008-0.012; their
     measurements and coupled-stage starts stored in ``tests/data``), started with a_d at its
@@ -318,9 +325,8 @@ def test_restarts_try_both_orders_where_one_ends_a_lobe_at_the_bound():
     restarts, which keep the lobe's shape, do not leave; in the grazing view such a pixel took
     BLUEBOOK 128 to 7.9 dB). Trying the other order where the first leaves a pixel unexplained
     brings all four off the bound, and the last two to their truth."""
-    f = np.load(Path(__file__).parent / "data" / "bluebook_128_restart_pixels.npz")
-    m = fit.Measurements(f["Z"], f["mask"], f["points"], f["frequencies"], Setup.from_dict(json.loads(str(f["setup"]))))
-    theta = fit.fit_pixels(m, f["start"], 4, MonitorEmission(**json.loads(str(f["emission"]))), fit.FitConfig())
+    f, m, emission = _stored_pixels("bluebook_128_restart_pixels.npz")
+    theta = fit.fit_pixels(m, f["start"], 4, emission, fit.FitConfig())
     a_s = theta[:, model.A_S].max(-1)
     assert a_s.max() < 2.0
     assert np.max(evaluate.relative_errors(theta[2:, model.A_S], f["truth"][2:, model.A_S])) < 0.1
@@ -335,9 +341,7 @@ def test_still_flagged_pixels_start_from_their_neighbours_fits():
     the worst of the 50 pixels that carried 70 % of the squared error of ECO's capture-view
     relighting (41.9 dB; 47.0 with this restart). Started from the neighbours' fits, they reach
     the wall's normal too."""
-    f = np.load(Path(__file__).parent / "data" / "eco_256_wall_patch.npz")
-    m = fit.Measurements(f["Z"], f["mask"], f["points"], f["frequencies"], Setup.from_dict(json.loads(str(f["setup"]))))
-    emission = MonitorEmission(**json.loads(str(f["emission"])))
+    f, m, emission = _stored_pixels("eco_256_wall_patch.npz")
     err = lambda cfg: np.abs(fit.fit_pixels(m, f["start"], 4, emission, cfg)[:, 8:10] - f["truth"][:, 8:10]).max(-1).reshape(6, 5)
     assert np.min(err(fit.FitConfig(neighbour_restarts=False))[:5, 2]) > 0.4
     assert np.max(err(fit.FitConfig())) < 0.01
@@ -351,9 +355,7 @@ def test_neighbour_restarts_also_untangle_a_lobe_traded_for_diffuse():
     sigma 0.07-0.34), 0.05-0.25 % of its data unexplained: under the full restarts' 2 %, and the
     lobe search at 0.2 % does not untangle the few it reaches. Two rounds of neighbour restarts
     bring its median a_d error from 16 % to 2.7 % (one round: 3.6 %)."""
-    f = np.load(Path(__file__).parent / "data" / "tile_256_grout_patch.npz")
-    m = fit.Measurements(f["Z"], f["mask"], f["points"], f["frequencies"], Setup.from_dict(json.loads(str(f["setup"]))))
-    emission = MonitorEmission(**json.loads(str(f["emission"])))
+    f, m, emission = _stored_pixels("tile_256_grout_patch.npz")
     a_d = lambda t: t[:, model.A_D].mean(-1).reshape(6, 6)[:, 2:]
     err = lambda cfg: np.median(np.abs(a_d(fit.fit_pixels(m, f["start"], 4, emission, cfg)) / a_d(f["truth"]) - 1))
     assert err(fit.FitConfig(neighbour_fraction=None, neighbour_passes=1)) > 0.1
