@@ -317,6 +317,7 @@ def _stored_pixels(name):
     m = fit.Measurements(f["Z"], f["mask"], f["points"], f["frequencies"], Setup.from_dict(json.loads(str(f["setup"]))))
     return f, m, MonitorEmission(**json.loads(str(f["emission"])))
 
+
 def test_restarts_try_both_orders_where_one_ends_a_lobe_at_the_bound():
     """Four near-mirror pixels of BLUEBOOK's 128 fit (a_s 0.92-1.18, sigma 0.008-0.012; their
     measurements and coupled-stage starts stored in ``tests/data``), started with a_d at its
