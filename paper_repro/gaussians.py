@@ -18,7 +18,7 @@ kept as a :class:`Gaussian` ``(c, m, S)`` with *covariance* ``S``:
 
 All 2x2 inverses and determinants are written out by hand: batched
 ``jnp.linalg.inv``/``det`` inside ``vmap(jacfwd(...))`` hung on JAX 0.10 CPUs
-(DESIGN.md, "Known traps"), and the closed forms are faster anyway.
+(docs/conventions.md, "Known traps"), and the closed forms are faster anyway.
 Arrays broadcast over any leading batch shape ``...``.
 """
 

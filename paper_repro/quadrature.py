@@ -31,7 +31,7 @@ from .setup import Setup
 
 
 def _cholesky2(S):
-    """Lower Cholesky factor of a 2x2 covariance (by hand, see DESIGN.md's traps)."""
+    """Lower Cholesky factor of a 2x2 covariance (by hand, see docs/conventions.md, "Known traps")."""
     a = jnp.sqrt(S[0, 0])
     b = S[1, 0] / a
     return jnp.array([[a, 0.0], [b, jnp.sqrt(S[1, 1] - b**2)]])

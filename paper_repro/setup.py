@@ -1,6 +1,6 @@
 r"""Geometry of the capture: screen frame, camera and sample plane (paper Sec. 4.1, App. A).
 
-World units follow DESIGN.md: the screen's half-width is :math:`\pi`, so the
+World units follow docs/conventions.md: the screen's half-width is :math:`\pi`, so the
 physical screen is :math:`x \in [-\pi, \pi] \times [-\pi/a, \pi/a]` with aspect
 :math:`a`. The sample lies in the plane :math:`z = 0` with normal :math:`+z`.
 A screen point :math:`x` has world position (Eq. 2)

@@ -24,7 +24,7 @@ linearised (App. C): with :math:`D^*` the distance to :math:`X(x^*)`,
 (:math:`B` drops out since :math:`BB^\top = I - nn^\top`). Pulled back through this affine
 map each lobe stays a *normalised* Gaussian on the screen, mean :math:`x^*`, covariance
 :math:`\sigma_l^2 (J^\top J)^{-1}`, weight 1/2: the specular albedo :math:`a_s` is the fraction
-of the incident light in the lobe (DESIGN.md).
+of the incident light in the lobe (docs/conventions.md).
 """
 
 from __future__ import annotations

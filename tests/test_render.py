@@ -231,7 +231,7 @@ def test_relighting_against_simulator():
 
 
 def test_renderer_does_not_import_the_simulator():
-    """The renderer is the fit's side of the gap (DESIGN.md): it must not use the simulator's BRDF."""
+    """The renderer is the fit's side of the gap: it must not use the simulator's BRDF."""
     import subprocess
     import sys
 

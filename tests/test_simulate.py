@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_simulator_does_not_import_the_analytic_model():
-    """DESIGN.md: the simulator must never call the analytic model."""
+    """The simulator must never call the analytic model (docs/conventions.md)."""
     offenders = []
     for f in (ROOT / "paper_repro" / "simulate").rglob("*.py"):
         for line in f.read_text().splitlines():

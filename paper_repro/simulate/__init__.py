@@ -5,7 +5,7 @@ screen (Lambert plus a microfacet lobe with Smith shadowing and Schlick Fresnel,
 anisotropy and self-shadowing), lit by an LCD with a non-Gaussian emission profile, 8-bit levels
 shown through the thresholded binary frames of Sec. 4.2, and photographed by a noisy 14-bit
 linear camera. It never calls the analytic model (``model``, ``diffuse``, ``specular``): the gap
-between the two is the approximation error the paper accepts (DESIGN.md).
+between the two is the approximation error the paper accepts (docs/conventions.md).
 
 Modules: :mod:`.display` (the screen), :mod:`.brdf` (the reflectance), :mod:`.camera`,
 :mod:`.render` (the quadrature), :mod:`.samples` (the procedural materials), :mod:`.capture`
