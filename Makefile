@@ -10,10 +10,11 @@ STAMP  := $(VENV)/.installed
 SIZE    ?= 128
 SAMPLES := paper paper_laptop mix pynchon eco crumpled tile bluebook brushed towel
 
-# the small workspace of make test's notebooks (paper_repro.notebooks.NBVAL_ENV)
-NBVAL_ENV := PAPER_REPRO_SIZE=32 PAPER_REPRO_DATA=build/nbval/data PAPER_REPRO_RESULTS=build/nbval/results PAPER_REPRO_FIGURES=build/nbval/figures
+# the small workspace of make test's notebooks: paper_repro.notebooks.NBVAL_ENV under this directory
+# (tests/test_packaging.py keeps the two equal). Absolute, since nbval's kernels run in notebooks/.
+NBVAL_ENV := PAPER_REPRO_SIZE=32 PAPER_REPRO_DATA=$(CURDIR)/build/nbval/data PAPER_REPRO_RESULTS=$(CURDIR)/build/nbval/results PAPER_REPRO_FIGURES=$(CURDIR)/build/nbval/figures
 
-.PHONY: help install test test-fast figures notebooks data bench accuracy clean
+.PHONY: help install test test-fast figures notebooks lab data bench accuracy clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -41,6 +42,12 @@ figures: $(STAMP)  ## simulate, calibrate, fit and render at SIZE (default 128),
 notebooks: $(STAMP)  ## refresh the outputs nbval compares (notebooks/*.ipynb, run on the small workspace)
 	$(NBVAL_ENV) $(BIN)/python -m paper_repro.pipeline
 	$(BIN)/python -m paper_repro.notebooks --reference
+
+# extra options for make lab (e.g. LAB_ARGS="--no-browser --port 8899"); as root (containers), Jupyter
+# refuses to start without --allow-root
+LAB_ARGS ?=
+lab: $(STAMP)  ## open JupyterLab on the notebooks
+	$(BIN)/jupyter lab notebooks $(if $(filter 0,$(shell id -u)),--allow-root) $(LAB_ARGS)
 
 data: $(STAMP)  ## simulate every sample into data/NAME_$(SIZE).zarr (existing stores are kept)
 	@mkdir -p data

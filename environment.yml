@@ -21,6 +21,8 @@ dependencies:
   - nbclient>=0.10
   - nbformat>=5.10
   - ipykernel>=6.29
+  - jupyterlab>=4.2
+  - ipympl>=0.9.4
   - tifffile>=2024.1
   - dask>=2024.6
   - jaxopt>=0.8

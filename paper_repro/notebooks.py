@@ -23,7 +23,8 @@ ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"
 NBVAL_ENV = {"PAPER_REPRO_SIZE": "32", "PAPER_REPRO_DATA": "build/nbval/data", "PAPER_REPRO_RESULTS": "build/nbval/results",
              "PAPER_REPRO_FIGURES": "build/nbval/figures"}
-"""The small workspace of the nbval references and of ``make test`` (paths relative to the project)."""
+"""The small workspace of the nbval references and of ``make test`` (paths relative to the project;
+the Makefile's ``NBVAL_ENV`` is the same under its directory, checked by ``tests/test_packaging.py``)."""
 
 
 def sources(names=()) -> list[Path]:

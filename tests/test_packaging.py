@@ -27,6 +27,35 @@ def test_environment_yml_matches_pyproject():
             conda.append(item)
     listed = dict(parse(s) for s in conda + pip if parse(s)[0] not in ("python", "pip"))
     assert listed == declared
+    # the README's "open either in Jupyter": a front end, and ipympl for the explorer's live plots
+    defaults = {parse(s)[0] for s in project["dependencies"]}
+    assert {"jupyterlab", "ipympl", "ipykernel", "ipywidgets"} <= defaults
+
+
+def _makefile_variable(name: str) -> str:
+    for line in (ROOT / "Makefile").read_text().splitlines():
+        m = re.match(rf"^{name}\s*:?=\s*(.*)$", line)
+        if m:
+            return m.group(1)
+    raise AssertionError(f"the Makefile sets no {name}")
+
+
+def test_makefile_nbval_env_is_the_notebooks_module_s_made_absolute():
+    """make test's NBVAL_ENV is paper_repro.notebooks.NBVAL_ENV with absolute paths: nbval's kernels
+    run in notebooks/, where relative ones would name a second workspace (notebooks/build/...)."""
+    from paper_repro.notebooks import NBVAL_ENV
+
+    make = dict(item.split("=", 1) for item in _makefile_variable("NBVAL_ENV").split())
+    assert make.keys() == NBVAL_ENV.keys()
+    for key, value in NBVAL_ENV.items():
+        assert make[key] == (value if key == "PAPER_REPRO_SIZE" else f"$(CURDIR)/{value}"), key
+
+
+def test_make_lab_opens_jupyterlab_on_the_notebooks():
+    text = (ROOT / "Makefile").read_text()
+    assert re.search(r"^lab: \$\(STAMP\)\s+## ", text, re.M)
+    assert re.search(r"^\t\$\(BIN\)/jupyter lab notebooks\b", text, re.M)
+    assert "make lab" in (ROOT / "README.md").read_text()
 
 
 def test_console_script_and_readme_commands():
