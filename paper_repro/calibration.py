@@ -27,6 +27,8 @@ import xarray as xr
 
 from . import model
 from .emission import MonitorEmission
+from .errors import UserError
+from .setup import Setup
 
 
 def _subset(n: int, count: int) -> np.ndarray:
@@ -74,21 +76,60 @@ def calibrate_monitor(ds: xr.Dataset, reference_albedo: float = 1.0, n_pixels: i
     return fitted, report
 
 
-def save_emission(emission: MonitorEmission, path, report: dict | None = None) -> Path:
-    """Write the calibrated emission (and the calibration report) as JSON."""
+def save_emission(emission: MonitorEmission, path, report: dict | None = None, setup: dict | None = None) -> Path:
+    """Write the calibrated emission (and the calibration report) as JSON, with the ``setup`` of the
+    white-paper capture it was fitted on (the screen it belongs to, :func:`check_screen`)."""
     path = Path(path)
-    path.write_text(json.dumps({"kind": "monitor_calibration", "emission": {"c_E": emission.c_E, "s_x": emission.s_x,
-                                "s_y": emission.s_y, "m_y": emission.m_y}, "report": report or {}}, indent=1))
+    doc = {"kind": KIND, "emission": {"c_E": emission.c_E, "s_x": emission.s_x, "s_y": emission.s_y, "m_y": emission.m_y},
+           "setup": setup, "report": report or {}}
+    path.write_text(json.dumps(doc, indent=1))
     return path
+
+
+KIND = "monitor_calibration"
+"""The ``kind`` of a monitor calibration file."""
+
+
+def _read(path) -> dict:
+    path = Path(path)
+    if not path.exists():
+        raise UserError(f"no monitor calibration at {path} (run `paper-repro calibrate` on a white-paper capture)")
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise UserError(f"{path} is not a monitor calibration (not readable JSON: {exc})") from None
+    if not isinstance(doc, dict) or doc.get("kind") != KIND:
+        kind = doc.get("kind") if isinstance(doc, dict) else type(doc).__name__
+        raise UserError(f"{path} is not a monitor calibration (kind {kind!r}, expected {KIND!r}); make one with `paper-repro calibrate`")
+    return doc
 
 
 def load_emission(path) -> MonitorEmission:
     """Read a monitor calibration written by :func:`save_emission`; clear errors for bad files."""
-    path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"no monitor calibration at {path} (run `paper-repro calibrate`)")
     try:
-        e = json.loads(path.read_text())["emission"]
+        e = _read(path)["emission"]
         return MonitorEmission(float(e["c_E"]), float(e["s_x"]), float(e["s_y"]), float(e["m_y"]))
     except (KeyError, TypeError, ValueError) as exc:
-        raise ValueError(f"{path} is not a monitor calibration: {exc}") from exc
+        if isinstance(exc, UserError):
+            raise
+        raise UserError(f"{path} is not a monitor calibration: {exc}") from exc
+
+
+SCREEN_TOLERANCE = 1e-3
+"""Largest difference (world units) in the screen frame T, origin t and aspect under which a
+calibration counts as made for a capture's screen."""
+
+
+def check_screen(path, setup: dict) -> None:
+    """Raise :class:`~paper_repro.errors.UserError` unless the monitor calibration at ``path`` was
+    made on the screen of a capture with ``setup`` (same aspect, frame T and origin t: the emission
+    is a property of the screen in its place, App. A)."""
+    recorded = _read(path).get("setup")
+    if not recorded:
+        raise UserError(f"{path} does not record the screen it was calibrated on; calibrate again with `paper-repro calibrate` "
+                        "(or pass --force-monitor to use it anyway)")
+    a, b = Setup.from_dict(recorded), Setup.from_dict(setup)
+    diff = max(abs(a.aspect - b.aspect), float(np.abs(a.T - b.T).max()), float(np.abs(a.t - b.t).max()))
+    if diff > SCREEN_TOLERANCE:
+        raise UserError(f"{path} was calibrated on another screen ({a.name!r}, aspect {a.aspect:.4g}) than the capture's "
+                        f"({b.name!r}, aspect {b.aspect:.4g}); calibrate this screen, or pass --force-monitor to use it anyway")

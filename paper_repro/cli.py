@@ -19,17 +19,89 @@ Subcommands:
   --out DIR`` its EXR textures.
 * ``paper-repro data verify``: the stores listed in ``data_manifest.yaml`` against its statistics.
 * ``paper-repro bench``: the benchmarks of :mod:`paper_repro.bench`.
+
+Outputs are checked before any work (:func:`output`): ``--overwrite`` replaces only what the
+command itself writes (a store of its kind, its own kind of file, its own files in a folder),
+never one of its inputs. A :class:`~paper_repro.errors.UserError` or an OSError of the user's
+environment (permissions, a full disk) prints one ``error: ...`` line and exits with status 2;
+Ctrl-C exits with status 130 at once; any other exception is a bug and keeps its traceback.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import errno
 import json
+import os
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from .errors import UserError
+
+STORE_KINDS = ("capture", "result")
+FILE_KINDS = {"monitor": "a monitor calibration (paper-repro calibrate)", "geometry": "a geometry YAML (calibrate --photo)"}
+
+
+def _file_kind(path: Path) -> str | None:
+    """``"monitor"`` or ``"geometry"`` for a file this tool wrote, else None."""
+    try:
+        text = path.read_text()
+        if path.suffix.lower() == ".json":
+            return "monitor" if json.loads(text).get("kind") == "monitor_calibration" else None
+        import yaml
+
+        doc = yaml.safe_load(text)
+        return "geometry" if isinstance(doc, dict) and isinstance(doc.get("setup"), dict) else None
+    except (OSError, UnicodeDecodeError, ValueError, AttributeError):
+        return None
+    except Exception:  # noqa: BLE001 - a YAML parser error: not ours
+        return None
+
+
+def _inside(a: Path, b: Path) -> bool:
+    return a == b or b in a.parents
+
+
+def output(out, kind: str, overwrite: bool, inputs=()) -> Path:
+    """Check the output ``out`` of a command before any work: it is none of the command's
+    ``inputs`` (nor inside one, nor holding one); an existing ``out`` is replaced only with
+    ``overwrite`` and only if it is what this tool writes there (a store or file of ``kind``, a
+    folder for the folder kinds ``patterns``, ``photos`` and ``textures``, whose own files the
+    command checks); its folder exists (made if missing) and is writable. Raises :class:`UserError`."""
+    from .store import check_replaceable
+
+    out = Path(out)
+    target = out.resolve()
+    for inp in inputs:
+        src = Path(inp).resolve()
+        if _inside(target, src) or _inside(src, target):
+            raise UserError(f"--out {out} is or holds an input of this command ({inp}); write to another path")
+    if out.exists() or out.is_symlink():
+        folder_kinds = ("patterns", "photos", "textures")
+        if kind in STORE_KINDS:
+            if not overwrite:
+                raise UserError(f"{out} exists; pass --overwrite to replace it")
+            check_replaceable(out, kind)
+        elif kind in FILE_KINDS:
+            if not overwrite:
+                raise UserError(f"{out} exists; pass --overwrite to replace it")
+            if not out.is_file() or _file_kind(out) != kind:
+                raise UserError(f"{out} is not {FILE_KINDS[kind]}; --overwrite replaces only such a file: choose another --out")
+        elif kind in folder_kinds and not out.is_dir():
+            raise UserError(f"{out} exists and is not a folder; choose another --out")
+    parent = target.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".paper-repro-write-test-", dir=parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise UserError(f"cannot write to {parent} ({exc.strerror}); choose a writable --out") from None
+    return out
 
 
 def _patterns(args) -> int:
@@ -39,20 +111,23 @@ def _patterns(args) -> int:
     from .emission import binary_frames
     from .patterns import capture_frequencies, capture_plan, held_out_frequencies, pattern_image
 
-    out = Path(args.out)
-    if out.exists() and any(out.iterdir()) and not args.overwrite:
-        print(f"error: {out} exists and is not empty; pass --overwrite to replace its patterns", file=sys.stderr)
-        return 2
     if args.width < 16 or args.height < 16:
-        print(f"error: screen size {args.width}x{args.height} is too small", file=sys.stderr)
-        return 2
+        raise UserError(f"screen size {args.width}x{args.height} is too small (--width and --height must be >= 16 pixels)")
+    if args.frames < 0:
+        raise UserError(f"--frames must be >= 0 (0: no binary frames), got {args.frames}")
+    out = output(args.out, "patterns", args.overwrite)
+    if out.exists() and any(out.iterdir()):
+        if not args.overwrite:
+            raise UserError(f"{out} exists and is not empty; pass --overwrite to replace its patterns")
+        if not (out / "listing.json").exists():
+            raise UserError(f"{out} holds no patterns (no listing.json); --overwrite replaces only patterns written here: choose another --out")
     freqs = capture_frequencies()
     if args.held_out:
         freqs = np.concatenate([freqs, held_out_frequencies()])
     plan = capture_plan(freqs)
     out.mkdir(parents=True, exist_ok=True)
     listing = []
-    for photo in tqdm(plan, desc="patterns", unit="image"):
+    for photo in tqdm(plan, desc="patterns", unit="image", disable=args.quiet):
         level = np.round(pattern_image(photo, args.width, args.height) * 255).astype(np.uint8)
         name = f"{photo.index:03d}_{photo.name}"
         Image.fromarray(level, mode="L").save(out / f"{name}.png")
@@ -74,20 +149,16 @@ def _patterns(args) -> int:
     return 0
 
 
-def _refuse_overwrite(out, overwrite: bool) -> Path:
-    """Fail early (before long work) when ``out`` exists and ``--overwrite`` was not given."""
-    from .store import StoreError
-
-    out = Path(out)
-    if out.exists() and not overwrite:
-        raise StoreError(f"{out} exists; pass --overwrite to replace it")
-    return out
+def _positive(name: str, value, minimum: int = 1) -> None:
+    if value is not None and value < minimum:
+        raise UserError(f"{name} must be an integer >= {minimum}, got {value}")
 
 
 def _simulate(args) -> int:
     from .simulate.capture import simulate
 
-    out = _refuse_overwrite(args.out, args.overwrite)
+    _positive("--size", args.size, 8)
+    out = output(args.out, "capture", args.overwrite)
     simulate(args.name, args.size, seed=args.seed, progress=not args.quiet, out=out, overwrite=args.overwrite)
     print(f"wrote {out}")
     return 0
@@ -97,9 +168,12 @@ def _import(args) -> int:
     from .capture_io import import_capture
     from .store import write
 
-    ds = import_capture(args.photo_dir, args.geometry)
-    write(ds, args.out, overwrite=args.overwrite)
-    print(f"imported {ds.sizes['photo']} photos ({ds.sizes['y']}x{ds.sizes['x']}) into {args.out}")
+    out = output(args.out, "capture", args.overwrite, inputs=(args.photo_dir, args.geometry))
+    ds = import_capture(args.photo_dir, args.geometry, clip_level=args.clip_level, check_linear=not args.skip_linearity_check)
+    write(ds, out, overwrite=args.overwrite)
+    clipped = float(ds.clipped.mean())
+    print(f"imported {ds.sizes['photo']} photos ({ds.sizes['y']}x{ds.sizes['x']}) into {out}; "
+          f"{100 * clipped:.2f} % of the measurements clipped " + (f"at {level}" if (level := ds.clipped.attrs["threshold"]) is not None else "(float photos: no clip level; --clip-level sets one)"))
     return 0
 
 
@@ -107,8 +181,9 @@ def _export_photos(args) -> int:
     from .capture_io import export_capture
     from .store import open_capture
 
-    export_capture(open_capture(args.store), args.out)
-    print(f"wrote photos and geometry.yaml to {args.out}")
+    out = output(args.out, "photos", args.overwrite, inputs=(args.store,))
+    export_capture(open_capture(args.store), out, overwrite=args.overwrite)
+    print(f"wrote photos and geometry.yaml to {out}")
     return 0
 
 
@@ -133,20 +208,24 @@ def _data_summarize(args) -> int:
 
 def _calibrate(args) -> int:
     if (args.store is None) == (args.photo is None):
-        raise ValueError("calibrate needs either a white-paper capture store (the monitor) or --photo (the geometry), not both")
-    out = _refuse_overwrite(args.out, args.overwrite)
+        raise UserError("calibrate needs either a white-paper capture store (the monitor) or --photo (the geometry), not both")
     if args.photo is not None:
-        return _calibrate_geometry(args, out)
+        return _calibrate_geometry(args)
     from .calibration import calibrate_monitor, save_emission
     from .store import open_capture
 
-    emission, report = calibrate_monitor(open_capture(args.store), reference_albedo=args.reference_albedo, n_pixels=args.pixels)
-    save_emission(emission, out, report)
+    if not args.reference_albedo > 0:
+        raise UserError(f"--reference-albedo must be > 0, got {args.reference_albedo}")
+    _positive("--pixels", args.pixels, 4)
+    out = output(args.out, "monitor", args.overwrite, inputs=(args.store,))
+    ds = open_capture(args.store)
+    emission, report = calibrate_monitor(ds, reference_albedo=args.reference_albedo, n_pixels=args.pixels)
+    save_emission(emission, out, report, setup=ds.attrs["setup"])
     print(json.dumps(report, indent=1))
     return 0
 
 
-def _calibrate_geometry(args, out: Path) -> int:
+def _calibrate_geometry(args) -> int:
     """App. A's geometric calibration from one perspective photo -> the ``setup`` of a geometry YAML."""
     import yaml
 
@@ -155,10 +234,18 @@ def _calibrate_geometry(args, out: Path) -> int:
     from .simulate.calibration_photo import CalibrationTarget, PinholeCamera
 
     if args.aspect is None or args.meters_per_unit is None:
-        raise ValueError("calibrate --photo needs the screen's --aspect (width / height) and --meters-per-unit (width in metres / 2 pi)")
+        raise UserError("calibrate --photo needs the screen's --aspect (width / height) and --meters-per-unit (width in metres / 2 pi)")
+    if not (args.aspect > 0 and args.meters_per_unit > 0 and args.focal > 0):
+        raise UserError("--aspect, --meters-per-unit and --focal must be > 0")
+    out = output(args.out, "geometry", args.overwrite, inputs=(args.photo,))
+    if not Path(args.photo).is_file():
+        raise UserError(f"no calibration photo at {args.photo}")
     photo = read_photo(args.photo)
     pinhole = PinholeCamera(width=photo.shape[1], height=photo.shape[0], focal=args.focal)
-    setup, report = calibrate_geometry(photo, pinhole, CalibrationTarget(), tuple(args.square), args.aspect, args.meters_per_unit)
+    try:
+        setup, report = calibrate_geometry(photo, pinhole, CalibrationTarget(), tuple(args.square), args.aspect, args.meters_per_unit)
+    except ValueError as exc:  # every failure of the detection and pose is about the photo or the arguments
+        raise UserError(f"{args.photo}: {exc}") from exc
     d = setup.as_dict()
     out.write_text(yaml.safe_dump({"setup": d}, sort_keys=False))
     print(json.dumps({k: report[k] for k in ("rms_marker_px", "rms_square_px", "n_edge_points", "success")} | {"setup": d}, indent=1))
@@ -166,17 +253,25 @@ def _calibrate_geometry(args, out: Path) -> int:
 
 
 def _fit(args) -> int:
-    from .calibration import load_emission
-    from .fit import FitConfig, reconstruct
+    from .calibration import check_screen, load_emission
+    from .fit import FitConfig, reconstruct, stage_plan
+    from .results import valid_map
     from .store import open_capture
 
+    _positive("--per-pixel-size", args.per_pixel_size)
+    out = output(args.out, "result", args.overwrite, inputs=(args.store, args.monitor))
     ds = open_capture(args.store)
     emission = load_emission(args.monitor)
+    if not args.force_monitor:
+        check_screen(args.monitor, ds.attrs["setup"])
     cfg = FitConfig() if args.per_pixel_size is None else FitConfig(high_res=(args.per_pixel_size, FitConfig().high_res[1]))
     if args.basic_restarts:
         cfg = dataclasses.replace(cfg, lobe_fraction=None, refit_cost=None, flat_restarts=False, neighbour_restarts=False)
-    res = reconstruct(ds, emission, cfg, out=args.out, overwrite=args.overwrite, progress=not args.quiet)
-    print(f"wrote {args.out} ({res.attrs['timings_s']['total']:.1f} s)")
+    stage_plan(ds.sizes["y"], cfg)
+    res = reconstruct(ds, emission, cfg, out=out, overwrite=args.overwrite, progress=not args.quiet)
+    invalid = int((~valid_map(res)).sum())
+    note = f"; {invalid} pixel(s) invalid (most measurements clipped; 'valid' in the result)" if invalid else ""
+    print(f"wrote {out} ({res.attrs['timings_s']['total']:.1f} s){note}")
     return 0
 
 
@@ -193,60 +288,72 @@ def _evaluate(args) -> int:
 def _export(args) -> int:
     from .results import export_textures, open_result
 
-    paths = export_textures(open_result(args.result), args.out, overwrite=args.overwrite)
-    print("wrote " + ", ".join(p.name for p in paths) + f" to {args.out}")
+    out = output(args.out, "textures", args.overwrite, inputs=(args.result,))
+    paths = export_textures(open_result(args.result), out, overwrite=args.overwrite)
+    print("wrote " + ", ".join(p.name for p in paths) + f" to {out}")
     return 0
 
 
-def _bench(args) -> int:
-    from . import bench
-
-    bench.main(args.rest)
-    return 0
+ENVIRONMENT_ERRORS = (errno.EACCES, errno.EPERM, errno.EROFS, errno.ENOSPC, errno.EDQUOT, errno.ENOENT, errno.EISDIR, errno.ENOTDIR)
+"""OSErrors that are the user's environment (permissions, a full disk, a missing path), not a bug."""
 
 
-def main(argv=None) -> int:
+def _parser() -> argparse.ArgumentParser:
+    from importlib.metadata import PackageNotFoundError, version
+
+    from .patterns import CALIBRATION_SQUARE
+    from .simulate.samples import GENERATORS
+
+    try:
+        ver = version("paper-repro")
+    except PackageNotFoundError:
+        ver = "unknown"
     ap = argparse.ArgumentParser(prog="paper-repro", description="Frequency-domain SVBRDF capture (Aittala et al. 2013)")
+    ap.add_argument("--version", action="version", version=f"paper-repro {ver}")
     sub = ap.add_subparsers(dest="command", required=True)
+    over = "replace an existing output of the same kind (never an input, a plain folder or another file)"
     p = sub.add_parser("patterns", help="export the capture patterns for a real screen")
     p.add_argument("--width", type=int, required=True, help="screen width in pixels")
     p.add_argument("--height", type=int, required=True, help="screen height in pixels")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--frames", type=int, default=0, help="also write N thresholded binary frames per pattern")
     p.add_argument("--held-out", action="store_true", help="add the held-out verification frequencies")
-    p.add_argument("--overwrite", action="store_true", help="replace the contents of an existing directory")
+    p.add_argument("--overwrite", action="store_true", help="replace the patterns of an earlier export in --out")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_patterns)
     s = sub.add_parser("simulate", help="simulate the capture of a material sample into a zarr store")
-    from .simulate.samples import GENERATORS
-
     s.add_argument("name", choices=sorted(GENERATORS), help="sample to capture")
-    s.add_argument("--size", type=int, default=128, help="pixels per side (default 128)")
-    s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--out", required=True, help="output store (directory, .zarr)")
-    s.add_argument("--overwrite", action="store_true", help="replace an existing store")
+    s.add_argument("--size", type=int, default=128, help="pixels per side, >= 8 (default 128)")
+    s.add_argument("--seed", type=int, default=0, help="random seed of the sample and the camera noise (default 0)")
+    s.add_argument("--out", required=True, help="output capture store (directory, .zarr)")
+    s.add_argument("--overwrite", action="store_true", help=over)
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=_simulate)
     i = sub.add_parser("import", help="import a real capture: a folder of linear EXR / 16-bit TIFF photos and a geometry YAML")
-    i.add_argument("photo_dir")
-    i.add_argument("--geometry", required=True, help="geometry YAML (see paper_repro.capture_io)")
+    i.add_argument("photo_dir", help="folder of photos named like the patterns (w+040+000_k1.exr, window.exr, black.exr, ...)")
+    i.add_argument("--geometry", required=True, help="geometry YAML (format: paper_repro.capture_io)")
     i.add_argument("--out", required=True, help="output capture store")
-    i.add_argument("--overwrite", action="store_true")
+    i.add_argument("--clip-level", type=float, default=None,
+                   help="photo value at which the camera saturates (default: a 16-bit TIFF's maximum; none for float EXR)")
+    i.add_argument("--skip-linearity-check", action="store_true", help="import photos that look tone-mapped (not linear) anyway")
+    i.add_argument("--overwrite", action="store_true", help=over)
     i.set_defaults(func=_import)
     e = sub.add_parser("export-photos", help="write a capture store's photos as EXR files plus geometry.yaml")
-    e.add_argument("store")
-    e.add_argument("--out", required=True)
+    e.add_argument("store", help="capture store")
+    e.add_argument("--out", required=True, help="output folder")
+    e.add_argument("--overwrite", action="store_true", help="replace photos and geometry.yaml already in --out")
     e.set_defaults(func=_export_photos)
     d = sub.add_parser("data", help="datasets of data_manifest.yaml")
     dsub = d.add_subparsers(dest="data_command", required=True)
-    v = dsub.add_parser("verify", help="check every generated store against the manifest's summary statistics")
-    v.add_argument("--manifest", default="data_manifest.yaml")
+    v = dsub.add_parser("verify", help="check every generated store against the manifest's statistics and content signatures")
+    v.add_argument("--manifest", default="data_manifest.yaml", help="manifest file (default data_manifest.yaml)")
     v.add_argument("--data", default="data", help="directory holding the stores")
     v.add_argument("--size", type=int, default=None, help="only the datasets of this size")
     v.set_defaults(func=_data_verify)
     u = dsub.add_parser("summarize", help="write the statistics of the generated stores into the manifest")
-    u.add_argument("--manifest", default="data_manifest.yaml")
-    u.add_argument("--data", default="data")
-    u.add_argument("--size", type=int, default=128)
+    u.add_argument("--manifest", default="data_manifest.yaml", help="manifest file (default data_manifest.yaml)")
+    u.add_argument("--data", default="data", help="directory holding the stores")
+    u.add_argument("--size", type=int, default=128, help="the datasets of this size (default 128)")
     u.set_defaults(func=_data_summarize)
     c = sub.add_parser("calibrate", help="App. A: the monitor from a white-paper capture, or the geometry from a calibration photo (--photo)")
     c.add_argument("store", nargs="?", default=None, help="capture store of a sheet of white paper (monitor calibration)")
@@ -255,41 +362,64 @@ def main(argv=None) -> int:
     c.add_argument("--pixels", type=int, default=400, help="evenly spaced pixels to fit (default 400)")
     c.add_argument("--photo", default=None, help="perspective photo (linear EXR / 16-bit TIFF) of the white square in a mirror and the marker")
     c.add_argument("--focal", type=float, default=450.0, help="the photo's focal length in pixels (default 450)")
-    c.add_argument("--square", type=float, nargs=3, default=(0.0, 0.0, 1.0), metavar=("X", "Y", "HALF"),
-                   help="the white square shown: centre and half side in screen units (default 0 0 1)")
+    c.add_argument("--square", type=float, nargs=3, default=CALIBRATION_SQUARE, metavar=("X", "Y", "HALF"),
+                   help="the white square shown: centre and half side in screen units (default 0 0 1, what `patterns` shows)")
     c.add_argument("--aspect", type=float, default=None, help="screen width / height (with --photo)")
     c.add_argument("--meters-per-unit", type=float, default=None, help="screen width in metres / 2 pi (with --photo)")
-    c.add_argument("--overwrite", action="store_true")
+    c.add_argument("--overwrite", action="store_true", help=over)
     c.set_defaults(func=_calibrate)
     f = sub.add_parser("fit", help="reconstruct SVBRDF maps from a capture store (Sec. 7)")
     f.add_argument("store", help="capture store")
-    f.add_argument("--monitor", required=True, help="monitor calibration JSON (paper-repro calibrate)")
-    f.add_argument("--out", required=True, help="output result store")
-    f.add_argument("--per-pixel-size", type=int, default=None, help="resolution of the per-pixel stage (default 512)")
+    f.add_argument("--monitor", required=True, help="monitor calibration JSON of the capture's screen (paper-repro calibrate)")
+    f.add_argument("--out", required=True, help="output result store (an interrupted fit resumes from OUT.partial)")
+    f.add_argument("--per-pixel-size", type=int, default=None, help="resolution of the per-pixel stage, dividing the capture's (default 512)")
     f.add_argument("--basic-restarts", action="store_true",
                    help="restart only the pixels with unexplained data or a_d > 1, around their start (faster, less accurate; figures/README.md)")
-    f.add_argument("--overwrite", action="store_true")
+    f.add_argument("--force-monitor", action="store_true", help="use a monitor calibration made on another (or an unrecorded) screen")
+    f.add_argument("--overwrite", action="store_true", help=over)
     f.add_argument("--quiet", action="store_true", help="no progress bars")
     f.set_defaults(func=_fit)
     ev = sub.add_parser("evaluate", help="JSON accuracy metrics of a result against a simulated capture's ground truth")
-    ev.add_argument("result")
-    ev.add_argument("--truth", required=True, help="the simulated capture store")
+    ev.add_argument("result", help="result store (paper-repro fit)")
+    ev.add_argument("--truth", required=True, help="the simulated capture store the result was fitted from")
     ev.add_argument("--no-relight", action="store_true", help="skip the relit-image PSNR")
     ev.set_defaults(func=_evaluate)
     x = sub.add_parser("export", help="write a result's maps as EXR textures")
-    x.add_argument("result")
-    x.add_argument("--out", required=True)
-    x.add_argument("--overwrite", action="store_true")
+    x.add_argument("result", help="result store (paper-repro fit)")
+    x.add_argument("--out", required=True, help="output folder")
+    x.add_argument("--overwrite", action="store_true", help="replace textures already in --out")
     x.set_defaults(func=_export)
-    b = sub.add_parser("bench", help="run the benchmarks (see python -m paper_repro.bench --help)")
-    b.add_argument("rest", nargs=argparse.REMAINDER)
-    b.set_defaults(func=_bench)
-    args = ap.parse_args(argv)
+    sub.add_parser("bench", help="run the benchmarks (paper-repro bench --help lists their options)", add_help=False)
+    return ap
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    interrupted = "interrupted"
     try:
+        if argv[:1] == ["bench"]:
+            from . import bench
+
+            bench.main(argv[1:])
+            return 0
+        args = _parser().parse_args(argv)
+        if args.command == "fit":
+            interrupted = "interrupted; rerun the same command to resume"
         return args.func(args)
-    except (ValueError, FileNotFoundError) as exc:  # bad input (StoreError, ImportError_ are ValueErrors): say what, exit 2
+    except UserError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        if exc.errno not in ENVIRONMENT_ERRORS:
+            raise
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"error: cannot access{where}: {exc.strerror}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(interrupted, file=sys.stderr)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(130)  # now: without waiting for a worker thread's computation to finish
 
 
 if __name__ == "__main__":

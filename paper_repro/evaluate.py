@@ -1,4 +1,4 @@
-r"""Accuracy of a reconstruction against the simulator's ground truth (issue 4's metrics).
+r"""Accuracy of a reconstruction against the simulator's ground truth.
 
 * normal angular error (degrees): median and 95th percentile;
 * diffuse and specular albedo relative error :math:`\|a - a^*\| / \|a^*\|` (RGB norms), median;
@@ -22,6 +22,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from .errors import UserError
+from .setup import Setup
+
 SPECULAR_VISIBLE = 0.05
 """Mean specular albedo above which a pixel's lobe is scored (a_s and log sigma errors)."""
 
@@ -38,12 +41,14 @@ def relative_errors(a, a_true) -> np.ndarray:
     return np.linalg.norm(a - a_true, axis=-1) / np.maximum(np.linalg.norm(a_true, axis=-1), 1e-6)
 
 
-def map_metrics(result: xr.Dataset | dict, truth: xr.Dataset) -> dict:
-    """Map errors of a result (maps a_d, a_s, sigma, normal at the truth's resolution)."""
-    get = lambda k: np.asarray(result[k])
-    ang = normal_errors(get("normal"), truth.normal.values)
-    e_d = relative_errors(get("a_d"), truth.a_d.values)
-    visible = truth.a_s.values.mean(-1) >= SPECULAR_VISIBLE
+def map_metrics(result: xr.Dataset | dict, truth: xr.Dataset, valid=None) -> dict:
+    """Map errors of a result (maps a_d, a_s, sigma, normal at the truth's resolution) over the
+    pixels ``valid`` (y, x) (all by default)."""
+    valid = np.ones(truth.normal.shape[:2], bool) if valid is None else np.asarray(valid, bool)
+    get = lambda k: np.asarray(result[k])[valid]
+    ang = normal_errors(get("normal"), truth.normal.values[valid])
+    e_d = relative_errors(get("a_d"), truth.a_d.values[valid])
+    visible = truth.a_s.values[valid].mean(-1) >= SPECULAR_VISIBLE
     out = {
         "normal_median_deg": float(np.median(ang)),
         "normal_p95_deg": float(np.percentile(ang, 95)),
@@ -51,8 +56,8 @@ def map_metrics(result: xr.Dataset | dict, truth: xr.Dataset) -> dict:
         "specular_pixels": float(visible.mean()),
     }
     if visible.any():
-        e_s = relative_errors(get("a_s"), truth.a_s.values)[visible]
-        e_l = np.abs(np.log(get("sigma")) - np.log(truth.sigma.values))[visible]
+        e_s = relative_errors(get("a_s"), truth.a_s.values[valid])[visible]
+        e_l = np.abs(np.log(get("sigma")) - np.log(truth.sigma.values[valid]))[visible]
         out.update({"a_s_median_rel": float(np.median(e_s)), "log_sigma_median_abs": float(np.median(e_l))})
     return out
 
@@ -83,16 +88,38 @@ def held_out_error(theta, ds: xr.Dataset, emission) -> float:
     return float(np.median(np.concatenate(errs)))
 
 
-def evaluate(result: xr.Dataset, truth: xr.Dataset, relight: bool = True) -> dict:
-    """All metrics of a result against a simulated capture (see module doc)."""
-    from .emission import MonitorEmission
-
+def check_pair(result: xr.Dataset, truth: xr.Dataset) -> None:
+    """Raise :class:`~paper_repro.errors.UserError` unless ``result`` is a fit of the capture
+    ``truth``: ground truth present, the same pixel grid, sample, seed and geometry."""
     if "normal" not in truth or "a_d" not in truth:
-        raise ValueError("the truth store has no ground truth (not a simulated capture)")
-    if result.sizes["y"] != truth.sizes["y"]:
-        raise ValueError(f"result ({result.sizes['y']} px) and truth ({truth.sizes['y']} px) differ in resolution")
+        raise UserError("the truth store has no ground truth (not a simulated capture)")
+    if result.sizes["y"] != truth.sizes["y"] or result.sizes["x"] != truth.sizes["x"]:
+        raise UserError(f"result ({result.sizes['y']} x {result.sizes['x']} px) and truth ({truth.sizes['y']} x {truth.sizes['x']} px) "
+                        "differ in resolution: score a result against the capture it was fitted from")
+    if not (np.allclose(result.x.values, truth.x.values) and np.allclose(result.y.values, truth.y.values)):
+        raise UserError("result and truth cover different pixel grids: score a result against the capture it was fitted from")
+    captured = result.attrs.get("capture", {})
+    for key in ("sample", "seed"):
+        if key in captured and key in truth.attrs and captured[key] != truth.attrs[key]:
+            raise UserError(f"the result was fitted from {key} {captured[key]!r}, the truth store is {key} {truth.attrs[key]!r}: "
+                            "score a result against the capture it was fitted from")
+    if "setup" in result.attrs and "setup" in truth.attrs:
+        a, b = Setup.from_dict(result.attrs["setup"]), Setup.from_dict(truth.attrs["setup"])
+        if not all(np.allclose(getattr(a, k), getattr(b, k)) for k in ("T", "t", "E", "aspect")):
+            raise UserError("the result was fitted from a capture of another geometry (setup) than the truth store's")
+
+
+def evaluate(result: xr.Dataset, truth: xr.Dataset, relight: bool = True) -> dict:
+    """All metrics of a result against a simulated capture (see module doc), over the result's
+    valid pixels (:func:`paper_repro.results.valid_map`; ``invalid_pixels`` counts the others)."""
+    from .emission import MonitorEmission
+    from .results import valid_map
+
+    check_pair(result, truth)
     emission = MonitorEmission(**result.attrs["emission"])
-    out = map_metrics({k: result[k].values for k in ("a_d", "a_s", "sigma", "normal")}, truth)
+    valid = valid_map(result)
+    out = map_metrics({k: result[k].values for k in ("a_d", "a_s", "sigma", "normal")}, truth, valid)
+    out["invalid_pixels"] = int((~valid).sum())
     out["held_out_median_rel"] = held_out_error(result.theta.values, truth, emission)
     if relight:
         out["relight_psnr_db"] = relight_psnr(result, truth, emission)

@@ -14,7 +14,12 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import os
+import re
+import shutil
+import sys
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
@@ -26,6 +31,7 @@ import xarray as xr
 
 from . import blocks, fresnel, lm, model, priors, store, upsample
 from .emission import MonitorEmission
+from .errors import UserError
 from .initial import InitialGuess, initial_theta
 from .setup import Setup
 
@@ -39,7 +45,7 @@ NEIGHBOURS = tuple((dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or d
 """Offsets of the 8 neighbours whose fits ``FitConfig.neighbour_restarts`` tries as starts."""
 
 FIT_MODULES = ("fit", "lm", "model", "priors", "upsample", "initial", "blocks", "fresnel", "gaussians", "diffuse", "specular",
-               "patterns", "emission", "setup", "store", "_checks", "results")
+               "patterns", "emission", "setup", "store", "_checks", "results", "errors")
 """The modules of ``paper_repro`` that a fit runs: every one that importing this module imports,
 and :mod:`paper_repro.results`, which writes its store."""
 
@@ -72,7 +78,7 @@ class FitConfig:
     # a band's flagged pixels run in padded blocks, so bigger bands waste less on padding (1024:
     # 4 bands of 128 rows took the stage 5-20 s less than 16 of 32, figures/README.md Sec. 8.1)
     chunk: int = 65536
-    saturation: float = store.CLIP_LEVEL  # photo values at or above this count as clipped
+    saturation: float | None = None  # photo values at or above this count as clipped (None: the store's own ``clipped`` mask)
     refit_fraction: float | None = 0.02  # per-pixel stage: restarts where more of the data is unexplained
     lobe_fraction: float | None = 0.002  # per-pixel stage: search the lobe's shape where more of the data is unexplained
     refit_cost: float | None = 30.0  # per-pixel stage: also restart where the cost exceeds this times the median pixel's
@@ -112,12 +118,15 @@ def sample_points(ds: xr.Dataset) -> np.ndarray:
     return SampleGrid(size, N).points()
 
 
-def saturation_mask(ds: xr.Dataset, freq_index, threshold: float, band: int = 64) -> np.ndarray:
+def saturation_mask(ds: xr.Dataset, freq_index, threshold: float | None, band: int = 64) -> np.ndarray:
     """Validity (N, N, F, 3) of the measurements at the frequencies ``freq_index``: False where
     any photo combined into it (four phases; window and black for the DC) is clipped. Read from
-    the store's ``clipped`` where it was made at this ``threshold``, else from the photos."""
-    if "clipped" in ds and ds.clipped.attrs.get("threshold") == threshold:
+    the store's ``clipped`` where it was made at this ``threshold`` (any, for None: the clip
+    level of the photos' data type, chosen at import), else from the photos (at
+    :data:`paper_repro.store.CLIP_LEVEL` for None)."""
+    if "clipped" in ds and (threshold is None or ds.clipped.attrs.get("threshold") == threshold):
         return ~np.ascontiguousarray(ds.clipped.isel(frequency=list(freq_index)).values.transpose(1, 2, 0, 3))
+    threshold = store.CLIP_LEVEL if threshold is None else threshold
     groups = store.photo_groups(ds, freq_index)
     N = ds.sizes["y"]
     mask = np.empty((N, N, len(freq_index), 3), bool)
@@ -227,7 +236,7 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     (a lobe traded for diffuse, as TILE's grout, that a neighbour has untangled: TILE 256 a_d median
     error 5.3 -> 4.9 %), in ``cfg.neighbour_passes`` = 2 rounds, the second from the first's fits.
     ``lobe_fraction = None``, ``refit_cost = None``, ``flat_restarts = False`` and
-    ``neighbour_restarts = False`` give the former, faster restarts
+    ``neighbour_restarts = False`` give the basic, faster restarts
     (accuracy and price of each: ``figures/README.md``)."""
     rows = slice(0, m.Z.shape[0]) if rows is None else rows
     part = Measurements(m.Z[rows], m.mask[rows], m.points[rows], m.frequencies, m.setup)
@@ -325,16 +334,22 @@ def upsample_theta(lo: Measurements, theta_lo, hi: Measurements, cfg: FitConfig)
     return lm.project(jnp.asarray(out).reshape(W * W, -1))
 
 
+VALID_FRACTION = 0.5
+"""A pixel is marked invalid in the result (``valid`` False) when fewer than this fraction of its
+measurements are unclipped: its maps are not supported by the data."""
+
+
 def maps(theta, m: Measurements) -> dict:
     """Per-pixel maps from theta (N*N, 10): albedos, specular albedo with the capture's Fresnel
-    factor cancelled (Sec. 5.2; cos = n . omega_o), glossiness, kurtosis, unit normal."""
+    factor cancelled (Sec. 5.2; cos = n . omega_o), glossiness, kurtosis, unit normal, and
+    ``valid``: at least :data:`VALID_FRACTION` of the pixel's measurements unclipped."""
     N = m.Z.shape[0]
     a_d, a_obs, sigma, gamma, n = (np.asarray(v) for v in model.unpack(jnp.asarray(theta)))
     wo = m.setup.view_direction(m.points.reshape(-1, 3))
     a_s = np.asarray(fresnel.cancel(a_obs, np.sum(n * wo, -1)[:, None]))
     img = lambda a: a.reshape((N, N) + a.shape[1:]).astype(np.float32)
     return {"a_d": img(a_d), "a_s": img(a_s), "a_s_observed": img(a_obs), "sigma": img(sigma), "gamma": img(gamma), "normal": img(n),
-            "theta": img(np.asarray(theta))}
+            "theta": img(np.asarray(theta)), "valid": m.mask.mean((2, 3)) >= VALID_FRACTION}
 
 
 def stage_plan(N: int, cfg: FitConfig) -> tuple[list, tuple]:
@@ -345,58 +360,149 @@ def stage_plan(N: int, cfg: FitConfig) -> tuple[list, tuple]:
     App. D's guess alone."""
     hi = min(cfg.high_res[0], N)
     if N % hi:
-        raise ValueError(f"the data resolution {N} is not a multiple of the per-pixel stage's {hi}")
+        raise UserError(f"the data resolution {N} is not a multiple of the per-pixel stage's {hi}: choose a per-pixel size that divides {N}")
     coupled = [(w, it) for w, it in cfg.stages if w < hi and hi % w == 0]
     if not coupled and cfg.stages:
         coupled = [(hi, cfg.stages[0][1])]
     return coupled, (hi, cfg.high_res[1])
 
 
-def _config_key(cfg: FitConfig, emission: MonitorEmission, ds: xr.Dataset) -> str:
-    text = json.dumps({"cfg": cfg.as_dict(), "code": code_fingerprint(), "emission": dataclasses.asdict(emission), "sample": ds.attrs.get("sample"),
-                       "size": int(ds.sizes["y"]), "seed": ds.attrs.get("seed")}, sort_keys=True, default=str)
+def capture_digest(m: Measurements) -> str:
+    """SHA-256 (16 hex digits) of what a fit reads from a capture: spectra, validity mask, sample
+    points and geometry. Keys the resumable work directory, so that bands saved by a fit of
+    another capture are never reused (whatever its name or size)."""
+    h = hashlib.sha256()
+    for a in (m.Z, m.mask, m.points, m.frequencies):
+        h.update(str((a.dtype, a.shape)).encode())
+        h.update(np.ascontiguousarray(a).data)
+    h.update(json.dumps(m.setup.as_dict(), sort_keys=True).encode())
+    return h.hexdigest()[:16]
+
+
+def _config_key(cfg: FitConfig, emission: MonitorEmission, m: Measurements) -> str:
+    text = json.dumps({"cfg": cfg.as_dict(), "code": code_fingerprint(), "emission": dataclasses.asdict(emission), "capture": capture_digest(m)},
+                      sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+WORK_FILES = re.compile(r"key|lock|coupled(\.tmp)?\.npy|rows_\d{5}(\.tmp)?\.npy")
+"""The files a fit's work directory holds: only a directory of these is the fit's to clear."""
+
+
+class WorkDir:
+    """The resumable work directory of a fit (``RESULT.partial``): its ``key`` (settings, code,
+    emission and :func:`capture_digest`), the coupled stages' solution, one file per finished band
+    of the per-pixel stage, and ``lock``, the process id of the fit writing it."""
+
+    def __init__(self, path: Path, key: str):
+        self.path, self.key = Path(path), key
+
+    def open(self) -> None:
+        """Take the lock, and clear what a fit with another key left (refusing a directory that is
+        not a fit's work directory)."""
+        p = self.path
+        if p.exists() and (not p.is_dir() or any(not WORK_FILES.fullmatch(f.name) for f in p.iterdir())):
+            raise store.StoreError(f"{p} is not a fit's work directory (it holds other files); move it away or choose another --out")
+        p.mkdir(parents=True, exist_ok=True)
+        self._lock()
+        if (p / "key").exists() and (p / "key").read_text() != self.key:
+            for f in p.iterdir():  # left by a fit of another capture or with other settings: start again
+                if f.name != "lock":
+                    f.unlink()
+        (p / "key").write_text(self.key)
+
+    def _lock(self) -> None:
+        lock = self.path / "lock"
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            try:
+                pid = int(lock.read_text() or 0)
+            except (OSError, ValueError):
+                pid = 0
+            if pid and pid != os.getpid() and store.pid_alive(pid):
+                raise store.StoreError(f"another fit (process {pid}) is writing {self.path.name.removesuffix('.partial')}; "
+                                       "wait for it to finish or stop it") from None
+            lock.unlink(missing_ok=True)  # its fit has ended
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        with os.fdopen(fd, "w") as f:
+            f.write(str(os.getpid()))
+
+    def release(self) -> None:
+        (self.path / "lock").unlink(missing_ok=True)
+
+    def remove(self) -> None:
+        shutil.rmtree(self.path, ignore_errors=True)
+
+    def load(self, name: str, shape) -> np.ndarray | None:
+        """A saved array of ``shape``, or None when absent; a damaged file (a fit killed while
+        writing it, a disk error) is reported, removed and recomputed."""
+        f = self.path / name
+        if not f.exists():
+            return None
+        try:
+            a = np.load(f)
+            if a.shape != tuple(shape):
+                raise ValueError(f"shape {a.shape}, expected {tuple(shape)}")
+        except (OSError, ValueError, EOFError) as exc:
+            warnings.warn(f"{f} is damaged ({exc}); computing it again", stacklevel=2)
+            f.unlink(missing_ok=True)
+            return None
+        return a
+
+    def save(self, name: str, a) -> None:
+        tmp = self.path / name.replace(".npy", ".tmp.npy")
+        np.save(tmp, a)
+        tmp.rename(self.path / name)
 
 
 def reconstruct(ds: xr.Dataset, emission: MonitorEmission, cfg: FitConfig = FitConfig(), out=None, overwrite: bool = False,
                 progress: bool = True, client=None, work_dir=None) -> xr.Dataset:
     """Fit a capture store ``ds`` (Sec. 7): the coupled multi-resolution stages, the per-pixel
     stage and the upsampling to the data resolution. Returns the result Dataset (and writes it
-    atomically to ``out`` if given).
+    atomically to ``out`` if given; an existing ``out`` is replaced only with ``overwrite`` and only
+    if it is a result store).
 
     The per-pixel stage maps over bands of rows with dask (threads, or the dask.distributed
-    ``client`` if given). Each finished band is saved in ``work_dir`` (default: ``out`` + ``.partial``),
-    with the coupled stages' solution: an interrupted fit resumes from there with the same
-    settings, and the directory is removed once the result is written."""
-    import shutil
+    ``client`` if given). Each finished band is saved in ``work_dir`` (default: ``out`` + ``.partial``,
+    :class:`WorkDir`), with the coupled stages' solution: an interrupted fit of the same capture
+    with the same settings resumes from there. The directory is removed once the result is
+    written, or when the fit fails (it is kept when interrupted)."""
+    out = None if out is None else Path(out)
+    if out is not None and (out.exists() or out.is_symlink()):
+        if not overwrite:
+            raise store.StoreError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
+        store.check_replaceable(out, "result")
+    full = measurements(ds, cfg)
+    work_path = Path(work_dir) if work_dir is not None else (None if out is None else out.with_name(out.name + ".partial"))
+    work = None if work_path is None else WorkDir(work_path, _config_key(cfg, emission, full))
+    if work is None:
+        return _reconstruct(ds, full, emission, cfg, out, overwrite, progress, client, work)
+    work.open()
+    try:
+        return _reconstruct(ds, full, emission, cfg, out, overwrite, progress, client, work)
+    finally:  # kept for resuming when interrupted (and always when the caller named it)
+        if work_dir is None and not isinstance(sys.exc_info()[1], KeyboardInterrupt):
+            work.remove()
+        else:
+            work.release()
 
+
+def _reconstruct(ds, full: Measurements, emission, cfg: FitConfig, out, overwrite, progress, client, work: WorkDir | None) -> xr.Dataset:
     import dask
     from tqdm.auto import tqdm
 
     from . import results
 
-    out = None if out is None else Path(out)
-    if out is not None and out.exists() and not overwrite:
-        raise store.StoreError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
-    work = Path(work_dir) if work_dir is not None else (None if out is None else out.with_name(out.name + ".partial"))
-    key = _config_key(cfg, emission, ds)
-    if work is not None:
-        if work.exists() and (work / "key").exists() and (work / "key").read_text() != key:
-            shutil.rmtree(work)  # left by a fit with other settings: start again
-        work.mkdir(parents=True, exist_ok=True)
-        (work / "key").write_text(key)
-
     timings = {}
     t0 = time.perf_counter()
-    full = measurements(ds, cfg)
     N = full.Z.shape[0]
     coupled, (hi, hi_iters) = stage_plan(N, cfg)
     timings["load"] = time.perf_counter() - t0
     bar = tqdm(total=len(coupled) + 2, desc="fit", unit="stage", disable=not progress)
-    lo_file = None if work is None else work / "coupled.npy"
     m_hi = downsample(full, hi)
-    if lo_file is not None and lo_file.exists():
-        theta_hi = np.load(lo_file)
+    theta_hi = None if work is None else work.load("coupled.npy", (hi * hi, model.N_UNKNOWNS))
+    if theta_hi is not None:
         bar.update(len(coupled))
     else:
         prev, theta = None, None
@@ -420,8 +526,8 @@ def reconstruct(ds: xr.Dataset, emission: MonitorEmission, cfg: FitConfig = FitC
         else:
             theta_hi = np.asarray(upsample_theta(prev, theta, m_hi, cfg))
         timings["upsample_to_per_pixel"] = time.perf_counter() - t
-        if lo_file is not None:
-            np.save(lo_file, theta_hi)
+        if work is not None:
+            work.save("coupled.npy", theta_hi)
 
     # Per-pixel stage: bands of rows, saved as they finish (resumable), mapped with dask.
     t = time.perf_counter()
@@ -430,14 +536,15 @@ def reconstruct(ds: xr.Dataset, emission: MonitorEmission, cfg: FitConfig = FitC
     theta_hi = np.array(theta_hi).reshape(hi, hi, -1)
 
     def band(y0):
-        f = None if work is None else work / f"rows_{y0:05d}.npy"
-        if f is not None and f.exists():
-            return y0, np.load(f)
         ys = slice(y0, min(y0 + rows, hi))
+        name = f"rows_{y0:05d}.npy"
+        shape = ((ys.stop - ys.start) * hi, theta_hi.shape[-1])
+        saved = None if work is None else work.load(name, shape)
+        if saved is not None:
+            return y0, saved
         th = fit_pixels(m_hi, theta_hi[ys].reshape(-1, theta_hi.shape[-1]), hi_iters, emission, cfg, rows=ys)
-        if f is not None:
-            np.save(f.with_suffix(".tmp.npy"), th)
-            f.with_suffix(".tmp.npy").rename(f)
+        if work is not None:
+            work.save(name, th)
         return y0, th
 
     tasks = [dask.delayed(band)(y0) for y0 in range(0, hi, rows)]
@@ -461,6 +568,4 @@ def reconstruct(ds: xr.Dataset, emission: MonitorEmission, cfg: FitConfig = FitC
     res = results.result_dataset(maps(theta_full, full), ds.x.values, ds.y.values, attrs)
     if out is not None:
         store.write(res, out, overwrite=overwrite)
-        if work is not None and work_dir is None:
-            shutil.rmtree(work, ignore_errors=True)
     return res

@@ -2,19 +2,68 @@
 
 Each entry names its sample, size, seed, store, the CLI call and make target that produce it, and
 ``summary``: rounded statistics of the store (mean DC spectrum and mean window photo per channel,
-mean ground-truth albedos) that :func:`verify` recomputes. :func:`summarize` computes them.
+mean ground-truth albedos), a content signature of every variable (:func:`signature`) and a
+digest of the attributes (:func:`attributes_digest`), which :func:`verify` recomputes.
+:func:`summarize` computes them.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 from pathlib import Path
 
 import numpy as np
+import xarray as xr
 import yaml
 
-from .store import StoreError, open_capture
+from .store import COMPLETE_CHUNKS, StoreError, open_capture
 
 TOLERANCE = 1e-4
+"""Absolute tolerance of the rounded statistics."""
+SIGNATURE_RTOL = 1e-4
+"""Relative tolerance of a content signature, of the variable's mean magnitude: far above the
+rounding differences of a simulation on another machine, far below any edit of the data."""
+UNSIGNED_ATTRS = ("source", COMPLETE_CHUNKS)
+"""Attributes left out of :func:`attributes_digest` (where a store was made from, how it was written)."""
+
+
+def _signs(n: int, k: int) -> np.ndarray:
+    """A fixed pseudo-random +-1 sequence of length ``n`` for axis ``k`` (integer hashing: the same
+    on every machine)."""
+    i = np.arange(n, dtype=np.uint64) * np.uint64(2654435761) + np.uint64(40503 * (k + 1))
+    return 1.0 - 2.0 * ((i >> np.uint64(13)) & np.uint64(1)).astype(np.float64)
+
+
+def signature(var: xr.DataArray) -> list[float]:
+    """Content signature of a variable: its mean, mean magnitude and mean after multiplying by a
+    fixed +-1 pattern along each axis (so a negation, a mirror image, a zeroed or replaced part
+    changes it); computed chunk by chunk."""
+    x = var.astype(np.float64)
+    w = 1.0
+    for k, d in enumerate(var.dims):
+        w = w * xr.DataArray(_signs(var.sizes[d], k), dims=(d,))
+    return [float(v) for v in (x.mean().values, abs(x).mean().values, (x * w).mean().values)]
+
+
+def attributes_digest(ds: xr.Dataset) -> str:
+    """SHA-256 (16 hex digits) of a store's attributes (geometry, camera, display, sample, seed,
+    photo names...), but :data:`UNSIGNED_ATTRS`."""
+    attrs = {k: v for k, v in ds.attrs.items() if k not in UNSIGNED_ATTRS}
+    return hashlib.sha256(json.dumps(attrs, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def signature_problems(got: dict, want: dict) -> list[str]:
+    """The variables whose signatures differ (or are missing or extra)."""
+    problems = []
+    for name in sorted(set(got) | set(want)):
+        if name not in got:
+            problems.append(f"variable {name} is missing")
+        elif name not in want:
+            problems.append(f"variable {name} is not in the manifest")
+        elif not np.allclose(got[name], want[name], rtol=0, atol=SIGNATURE_RTOL * max(abs(want[name][1]), 1e-12)):
+            problems.append(f"variable {name} differs from the manifest (signature {got[name]}, manifest says {want[name]})")
+    return problems
 
 
 def summarize(ds) -> dict:
@@ -28,6 +77,8 @@ def summarize(ds) -> dict:
         "mean_a_d": r(ds.a_d.mean(("y", "x")).values),
         "mean_a_s": r(ds.a_s.mean(("y", "x")).values),
         "mean_sigma": r(ds.sigma.mean().values)[0],
+        "attributes": attributes_digest(ds),
+        "signatures": {name: [float(f"{v:.10g}") for v in signature(ds[name])] for name in sorted(ds.data_vars)},
     }
 
 
@@ -54,7 +105,13 @@ def verify(manifest="data_manifest.yaml", data="data", size: int | None = None) 
                 problems.append(f"{entry['id']}: store has {key} = {ds.attrs.get(key)!r}, manifest says {entry[key]!r}")
         got = summarize(ds)
         for key, want in entry.get("summary", {}).items():
-            if not np.allclose(got[key], want, atol=TOLERANCE, rtol=0):
+            if key == "signatures":
+                problems += [f"{entry['id']}: {p}" for p in signature_problems(got[key], want)]
+            elif key == "attributes":
+                if got[key] != want:
+                    problems.append(f"{entry['id']}: the attributes differ from the manifest's (digest {got[key]}, manifest says {want}): "
+                                    "geometry, camera or generator settings changed")
+            elif not np.allclose(got[key], want, atol=TOLERANCE, rtol=0):
                 problems.append(f"{entry['id']}: {key} is {got[key]}, manifest says {want}")
     return problems
 

@@ -184,10 +184,15 @@ def screen_pixel_centres(width_px: int, height_px: int, aspect: float) -> np.nda
     return np.stack([X, Y], axis=-1)
 
 
+CALIBRATION_SQUARE = (0.0, 0.0, 1.0)
+"""The white square of the geometric calibration photo (App. A): centre x, y and half side in
+screen units; ``paper-repro calibrate --photo``'s default ``--square``."""
+
+
 def pattern_image(photo: Photo, width_px: int, height_px: int) -> np.ndarray:
     """Grey levels in [0, 1] that the screen shows for ``photo`` (Sec. 4.3); the aspect is the
-    screen's pixel aspect ``width_px / height_px``. The calibration photo shows a white square
-    centred on the screen, a quarter of the screen height wide (App. A)."""
+    screen's pixel aspect ``width_px / height_px``. The calibration photo shows the white square
+    :data:`CALIBRATION_SQUARE` (App. A), the one ``paper-repro calibrate --photo`` looks for."""
     aspect = width_px / height_px
     x = screen_pixel_centres(width_px, height_px, aspect)
     if photo.kind == "phase":
@@ -197,6 +202,6 @@ def pattern_image(photo: Photo, width_px: int, height_px: int) -> np.ndarray:
     if photo.kind == "black":
         return np.zeros((height_px, width_px))
     if photo.kind == "calibration":
-        half = np.pi / aspect / 4
-        return ((np.abs(x[..., 0]) <= half) & (np.abs(x[..., 1]) <= half)).astype(np.float64)
+        cx, cy, half = CALIBRATION_SQUARE
+        return ((np.abs(x[..., 0] - cx) <= half) & (np.abs(x[..., 1] - cy) <= half)).astype(np.float64)
     raise ValueError(f"unknown photo kind {photo.kind!r}")

@@ -125,7 +125,7 @@ class Workspace:
             self._say(f"calibrating the {screen} monitor from {name}")
             path.parent.mkdir(parents=True, exist_ok=True)
             emission, report = calibrate_monitor(ds, reference_albedo=REFERENCE_ALBEDO)
-            save_emission(emission, path, report)
+            save_emission(emission, path, report, setup=ds.attrs["setup"])
         return load_emission(path)
 
     def result(self, name: str):

@@ -4,8 +4,10 @@ export as linear EXR textures (paper Sec. 7, Fig. 7).
 Schema (``attrs['kind'] == 'result'``): ``a_d``, ``a_s`` (y, x, channel) diffuse and specular
 albedo (``a_s`` at normal incidence: the capture's Fresnel factor cancelled, Sec. 5.2;
 ``a_s_observed`` before), ``sigma`` and ``gamma`` (y, x) glossiness and kurtosis, ``normal``
-(y, x, component) unit normals in the sample frame, and ``theta`` (y, x, unknown) the raw
-unknowns of :data:`paper_repro.model.UNKNOWNS`. Attributes: the fit settings, the fitting
+(y, x, component) unit normals in the sample frame, ``theta`` (y, x, unknown) the raw
+unknowns of :data:`paper_repro.model.UNKNOWNS`, and ``valid`` (y, x), False where most of a
+pixel's measurements were clipped (:data:`paper_repro.fit.VALID_FRACTION`): its maps there are
+placeholders, not measurements (a store without ``valid`` counts every pixel valid). Attributes: the fit settings, the fitting
 code's fingerprint (``code``, :func:`paper_repro.fit.code_fingerprint`), the monitor emission,
 the capture's geometry, stage timings, ``schema_version``.
 """
@@ -27,7 +29,10 @@ RESULT_VARIABLES = {
     "gamma": ("y", "x"),
     "normal": ("y", "x", "component"),
     "theta": ("y", "x", "unknown"),
+    "valid": ("y", "x"),
 }
+OPTIONAL = ("valid",)
+REQUIRED_ATTRS = ("emission", "setup")
 UNITS = {
     "a_d": "albedo relative to the calibration sheet",
     "a_s": "specular albedo at normal incidence (Fresnel F0 = 0.06 cancelled)",
@@ -36,8 +41,9 @@ UNITS = {
     "gamma": "kurtosis (>= 1)",
     "normal": "unit normal, sample frame (z up)",
     "theta": "raw unknowns (paper_repro.model.UNKNOWNS)",
+    "valid": "1 where most measurements were unclipped, else 0",
 }
-TEXTURES = {"diffuse": "a_d", "specular": "a_s", "glossiness": "sigma", "kurtosis": "gamma", "normal": "normal"}
+TEXTURES = {"diffuse": "a_d", "specular": "a_s", "glossiness": "sigma", "kurtosis": "gamma", "normal": "normal", "valid": "valid"}
 """EXR file stem -> variable (export_textures)."""
 
 
@@ -45,7 +51,8 @@ def result_dataset(maps: dict, x, y, attrs: dict) -> xr.Dataset:
     """Build a result Dataset from maps (see module doc) and pixel coordinates."""
     from .model import UNKNOWNS
 
-    ds = xr.Dataset({k: (dims, np.asarray(maps[k], np.float32), {"units": UNITS[k]}) for k, dims in RESULT_VARIABLES.items()},
+    ds = xr.Dataset({k: (dims, np.asarray(maps[k], bool if k == "valid" else np.float32), {"units": UNITS[k]})
+                     for k, dims in RESULT_VARIABLES.items() if k in maps},
                     coords={"x": np.asarray(x, np.float32), "y": np.asarray(y, np.float32), "channel": np.arange(3),
                             "component": np.arange(3), "unknown": np.arange(len(UNKNOWNS))},
                     attrs={"schema_version": SCHEMA_VERSION, "kind": "result", "unknowns": list(UNKNOWNS), **attrs})
@@ -60,12 +67,16 @@ def validate_result(ds: xr.Dataset) -> list[str]:
     problems = header_problems(ds, "result")
     for name, dims in RESULT_VARIABLES.items():
         if name not in ds:
-            problems.append(f"missing variable {name!r}")
+            if name not in OPTIONAL:
+                problems.append(f"missing variable {name!r}")
         elif ds[name].dims != dims:
             problems.append(f"{name} has dims {ds[name].dims}, expected {dims}")
+    for a in REQUIRED_ATTRS:
+        if a not in ds.attrs:
+            problems.append(f"missing attribute {a!r}")
     if problems:
         return problems
-    for name in RESULT_VARIABLES:
+    for name in set(RESULT_VARIABLES) - set(OPTIONAL):
         if not bool(np.isfinite(ds[name]).all()):
             problems.append(f"{name} contains NaN or infinite values")
     if bool((ds.sigma <= 0).any()) or bool((ds.gamma < 1).any()):
@@ -78,9 +89,15 @@ def open_result(path) -> xr.Dataset:
     return open_validated(path, validate_result, "result")
 
 
+def valid_map(ds: xr.Dataset) -> np.ndarray:
+    """(y, x) bool: the pixels whose maps the data support (all, for a store without ``valid``)."""
+    return ds.valid.values.astype(bool) if "valid" in ds else np.ones((ds.sizes["y"], ds.sizes["x"]), bool)
+
+
 def export_textures(ds: xr.Dataset, out_dir, overwrite: bool = False) -> list[Path]:
     """Linear float EXR textures: diffuse and specular albedo (RGB), glossiness and kurtosis (Y),
-    normal map (RGB = x, y, z of the unit normal). Existing files are kept unless ``overwrite``."""
+    normal map (RGB = x, y, z of the unit normal), and ``valid`` (Y, 1 where the data support the
+    maps, 0 where most measurements were clipped). Existing files are kept unless ``overwrite``."""
     from .capture_io import write_exr
 
     out_dir = Path(out_dir)
@@ -90,5 +107,5 @@ def export_textures(ds: xr.Dataset, out_dir, overwrite: bool = False) -> list[Pa
     if clash and not overwrite:
         raise StoreError(f"{out_dir} already holds {', '.join(clash)}; pass overwrite=True (--overwrite) to replace them")
     for p, var in zip(paths, TEXTURES.values()):
-        write_exr(p, ds[var].values)
+        write_exr(p, valid_map(ds) if var == "valid" else ds[var].values)
     return paths

@@ -19,12 +19,19 @@ are attributes. Every store carries ``schema_version``.
 from __future__ import annotations
 
 import contextlib
+import json
+import os
+import re
 import shutil
+import time
 import uuid
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
+import zarr
+
+from .errors import UserError
 
 SCHEMA_VERSION = 1
 PHOTO_KINDS = {"phase": 0, "window": 1, "black": 2}
@@ -80,8 +87,8 @@ def clipped_measurements(photos, groups, threshold: float = CLIP_LEVEL) -> np.nd
     return np.stack([hit[g].any(0) for g in groups])
 
 
-class StoreError(ValueError):
-    """A store is missing, invalid, or would be overwritten."""
+class StoreError(UserError):
+    """A store is missing, invalid, damaged, or would be overwritten."""
 
 
 CHUNK = 64
@@ -96,19 +103,91 @@ def encoding(ds: xr.Dataset, chunk: int = CHUNK) -> dict:
     return enc
 
 
-@contextlib.contextmanager
-def atomic(path, overwrite: bool = False):
-    """Yield a temporary sibling of ``path`` to write a store into; on success it is renamed into
-    place (replacing an existing store only with ``overwrite``), on failure it is removed and
-    ``path`` is left as it was."""
-    path = Path(path)
-    if path.exists() and not overwrite:
-        raise StoreError(f"{path} exists; pass overwrite=True (--overwrite) to replace it")
-    tmp = path.with_name(f".{path.name}.tmp-{uuid.uuid4().hex[:8]}")
+def store_kind(path) -> str | None:
+    """``attrs['kind']`` of the paper-repro zarr store at ``path`` (``"capture"``, ``"result"``),
+    or None when ``path`` is not such a store (a file, a plain folder, another zarr store)."""
+    meta = Path(path) / "zarr.json"
     try:
-        yield tmp
+        attrs = json.loads(meta.read_text()).get("attributes", {})
+    except (OSError, ValueError, AttributeError):
+        return None
+    return attrs.get("kind") if isinstance(attrs, dict) and "schema_version" in attrs else None
+
+
+def check_replaceable(path, kind: str) -> None:
+    """Raise :class:`StoreError` unless the existing ``path`` is a paper-repro store of ``kind``:
+    ``overwrite`` replaces only that, never a file, a plain folder or a store of another kind."""
+    path = Path(path)
+    found = store_kind(path)
+    if found == kind:
+        return
+    what = ("a file" if path.is_file() else "a folder that is not a paper-repro store") if found is None else f"a {found} store"
+    raise StoreError(f"{path} is {what}, not a {kind} store; --overwrite replaces only a {kind} store: "
+                     "choose another output path or remove it yourself")
+
+
+def pid_alive(pid: int) -> bool:
+    """Whether process ``pid`` is running (on this machine)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+STALE_TEMPORARY_S = 3600.0
+"""A temporary sibling without a process id in its name (or of a process that has ended) is
+removed when a later write of the same store starts; one without an id only once this old."""
+
+
+def remove_stale_temporaries(path) -> list[Path]:
+    """Remove the temporary siblings (``.NAME.tmp-*``, ``.NAME.old-*``) that :func:`atomic` left
+    for ``path`` in a run that was killed: those whose process has ended. Returns them."""
+    path = Path(path)
+    pattern = re.compile(rf"\.{re.escape(path.name)}\.(tmp|old)-(?:(\d+)-)?[0-9a-f]{{8}}")
+    removed = []
+    if not path.parent.is_dir():
+        return removed
+    for p in path.parent.iterdir():
+        m = pattern.fullmatch(p.name)
+        if m is None:
+            continue
+        pid = m.group(2)
+        stale = (not pid_alive(int(pid))) if pid else time.time() - p.lstat().st_mtime > STALE_TEMPORARY_S
+        if stale and p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p, ignore_errors=True)
+            removed.append(p)
+    return removed
+
+
+COMPLETE_CHUNKS = "all_chunks_written"
+"""Store attribute: every chunk of every array was written (:func:`atomic`), so one missing is damage."""
+
+
+@contextlib.contextmanager
+def atomic(path, overwrite: bool = False, kind: str | None = None):
+    """Yield a temporary sibling of ``path`` to write a store into; on success it is renamed into
+    place, on failure it is removed and ``path`` is left as it was. An existing ``path`` is replaced
+    only with ``overwrite``, and only if it is a store of ``kind`` (:func:`check_replaceable`).
+    Every chunk is written, fill values included, so that a missing chunk means damage
+    (:func:`missing_chunks`). Temporaries of killed earlier writes are removed first."""
+    path = Path(path)
+    if path.exists() or path.is_symlink():
+        if not overwrite:
+            raise StoreError(f"{path} exists; pass overwrite=True (--overwrite) to replace it")
+        if kind is not None:
+            check_replaceable(path, kind)
+    remove_stale_temporaries(path)
+    tag = f"{os.getpid()}-{uuid.uuid4().hex[:8]}"
+    tmp = path.with_name(f".{path.name}.tmp-{tag}")
+    try:
+        with zarr.config.set({"array.write_empty_chunks": True}):
+            yield tmp
+        zarr.open_group(tmp, mode="r+", zarr_format=3).attrs[COMPLETE_CHUNKS] = True
         if path.exists():
-            old = path.with_name(f".{path.name}.old-{uuid.uuid4().hex[:8]}")
+            old = path.with_name(f".{path.name}.old-{tag}")
             path.rename(old)
             tmp.rename(path)
             shutil.rmtree(old)
@@ -119,9 +198,24 @@ def atomic(path, overwrite: bool = False):
             shutil.rmtree(tmp)
 
 
+def missing_chunks(path) -> dict[str, int]:
+    """Arrays of the zarr store ``path`` with chunks missing on disk: {name: count missing}.
+    Only stores marked :data:`COMPLETE_CHUNKS` are checked (others may omit fill-value chunks)."""
+    group = zarr.open_group(path, mode="r", zarr_format=3)
+    if not group.attrs.get(COMPLETE_CHUNKS):
+        return {}
+    out = {}
+    for name, arr in group.arrays():
+        lost = arr.nchunks - arr.nchunks_initialized
+        if lost:
+            out[name] = lost
+    return out
+
+
 def write(ds: xr.Dataset, path, overwrite: bool = False) -> Path:
-    """Write ``ds`` to the zarr v3 store ``path`` atomically (:func:`atomic`)."""
-    with atomic(path, overwrite) as tmp:
+    """Write ``ds`` to the zarr v3 store ``path`` atomically (:func:`atomic`; an existing store is
+    replaced only by one of the same ``attrs['kind']``)."""
+    with atomic(path, overwrite, kind=ds.attrs.get("kind")) as tmp:
         ds.to_zarr(tmp, mode="w-", zarr_format=3, encoding=encoding(ds), consolidated=False)
     return Path(path)
 
@@ -176,8 +270,12 @@ def open_validated(path, validate, what: str) -> xr.Dataset:
         raise StoreError(f"no store at {path} (expected a {what} store)")
     try:
         ds = xr.open_zarr(path, consolidated=False)
+        lost = missing_chunks(path)
     except Exception as exc:  # noqa: BLE001 - report any reader failure as an invalid store
         raise StoreError(f"{path} is not a readable zarr store: {exc}") from exc
+    if lost:
+        raise StoreError(f"{path} is damaged: chunks missing from " + ", ".join(f"{k} ({n})" for k, n in sorted(lost.items()))
+                         + "; make the store again (simulate, import or fit)")
     problems = validate(ds)
     if problems:
         raise StoreError(f"{path} is not a valid {what} store: " + "; ".join(problems))

@@ -1,4 +1,4 @@
-"""paper_repro.accuracy: the goals of issue 4 applied to a table row."""
+"""paper_repro.accuracy: the accuracy goals applied to a table row."""
 
 from paper_repro import accuracy
 

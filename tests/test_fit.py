@@ -405,10 +405,12 @@ def test_saturated_measurements_are_masked(captures):
     dims = ("frequency", "y", "x", "channel")
     stored = store.clipped_measurements(photos, store.photo_groups(edited))
     np.testing.assert_array_equal(fit.measurements(edited.assign(clipped=(dims, stored, {"threshold": store.CLIP_LEVEL}))).mask, m.mask)
-    # a stored mask is trusted at its own threshold only (one that says nothing is clipped here)
+    # the store's mask is trusted (its clip level comes from the photos' data type, at import); a
+    # fit asked for another clip level recomputes it (one that says nothing is clipped here)
     blank = np.zeros_like(stored)
-    assert fit.measurements(edited.assign(clipped=(dims, blank, {"threshold": store.CLIP_LEVEL}))).mask.all()
-    np.testing.assert_array_equal(fit.measurements(edited.assign(clipped=(dims, blank, {"threshold": 0.5}))).mask, m.mask)
+    assert fit.measurements(edited.assign(clipped=(dims, blank, {"threshold": 0.5}))).mask.all()
+    at_level = fit.FitConfig(saturation=store.CLIP_LEVEL)
+    np.testing.assert_array_equal(fit.measurements(edited.assign(clipped=(dims, blank, {"threshold": 0.5})), at_level).mask, m.mask)
 
 
 def test_result_store_and_textures(captures, monitor, tmp_path):
@@ -478,7 +480,7 @@ def test_failure_cases_fail_as_fig11_describes(name, monitor, tmp_path):
     """Fig. 11 (Sec. 8.2), at 64 x 64. The towel (no specular lobe, its pile shadows the screen
     light) fits well enough at the capture view but not at the view turned by 90 degrees, its
     shadowing mistaken for specularity (measured at 64 x 64: 39.8 / 27.9 dB,
-    a_s up to 0.19; the former, shallower pile gave 45.5 / 35.4 dB and a_s under 0.04). The
+    a_s up to 0.19). The
     brushed metal's isotropic sigma lands between its lobe's widths across and along the
     brushing (0.0075, 0.12), and its highlight is wrong from every view (measured: 16.1 / 9.3
     dB)."""

@@ -284,7 +284,7 @@ def test_import_reports_bad_photos(small_capture, tmp_path):
         capture_io.import_capture(f, f / "geometry.yaml")
     f = fresh("size")
     capture_io.write_exr(f / "window.exr", np.zeros((10, 12, 3)))
-    with pytest.raises(capture_io.ImportError_, match="window.exr: size"):
+    with pytest.raises(capture_io.ImportError_, match="window.exr: 12 x 10 pixels"):
         capture_io.import_capture(f, f / "geometry.yaml")
     f = fresh("nan")
     img = np.full((12, 12, 3), 0.1, np.float32)
