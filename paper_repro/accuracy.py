@@ -1,5 +1,7 @@
 """Issue 4's accuracy table: the paper's six samples simulated, fitted and scored against their
-ground truth at one size (:func:`paper_repro.evaluate.evaluate`), next to the two floors of
+ground truth at one size (:func:`paper_repro.evaluate.evaluate`), then the four material samples
+outside the analytic model's family (:data:`paper_repro.simulate.samples.MATERIALS`: GGX lobes,
+exact dielectric and conductor Fresnel, unequal lobes), next to the two floors of
 :mod:`paper_repro.evaluate`, which say what the data and the model leave to any fit:
 
 * ``truth_psnr_db``: the ground-truth maps relit by the fit's renderer, per view (the Fresnel
@@ -11,7 +13,11 @@ ground truth at one size (:func:`paper_repro.evaluate.evaluate`), next to the tw
 ``python -m paper_repro.accuracy --size 256 --out figures/accuracy_256.json`` (``make accuracy``):
 about 30 minutes at 256 on this 2-core CPU (31 min measured beside other jobs), the captures
 simulated first where missing. Each number is compared with the issue's goal (:data:`GOALS`) in
-the printed table.
+the printed table. The goals are set for the six datasets; the material samples' rows are
+marked against the same numbers to show how far a fit of the model gets on reflectance it does
+not model (``copper`` has no diffuse albedo, so its relative a_d error has no scale; ``plastic``'s
+a_s of 0.04 is below :data:`paper_repro.evaluate.SPECULAR_VISIBLE`, so it has no a_s error). They
+add four fits to the run's time (not timed at 256).
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ from pathlib import Path
 
 from . import evaluate
 from .pipeline import ROOT, SAMPLES, Workspace
+from .simulate.samples import MATERIALS
 
 GOALS = {"normal_median_deg": 1.5, "a_d_median_rel": 0.05, "a_s_median_rel": 0.15, "psnr_capture_db": 35.0, "psnr_new_views_db": 30.0}
 """Issue 4's goals on the six samples at 256 x 256 with noise (upper bounds for errors, lower
@@ -66,18 +73,20 @@ def format_row(name: str, row: dict) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description="Issue 4's accuracy table: fit the six samples and score them against the truth.")
+    ap = argparse.ArgumentParser(description="Issue 4's accuracy table: fit the six samples and the four material samples, "
+                                             "and score them against the truth.")
     ap.add_argument("--size", type=int, default=256)
     ap.add_argument("--out", type=Path, default=ROOT / "figures" / "accuracy_256.json")
-    ap.add_argument("names", nargs="*", help="samples (default: the six datasets)")
+    ap.add_argument("names", nargs="*", help="samples (default: the six datasets, then the material samples)")
     args = ap.parse_args(argv)
     ws = Workspace(size=args.size, progress=True)
     rows = {}
-    for name in args.names or SAMPLES:
+    for name in args.names or SAMPLES + MATERIALS:
         rows[name] = sample_row(ws, name)
         print(format_row(name, rows[name]), flush=True)
     print("* misses the goal; PSNR per view: " + "/".join(next(iter(rows.values()))["relight_psnr_db"]) + " (dB, the worst light)")
-    report = {"size": args.size, "goals": GOALS, "samples": rows, "goals_met": {k: goals_met(r) for k, r in rows.items()}}
+    report = {"size": args.size, "goals": GOALS, "samples": rows, "goals_met": {k: goals_met(r) for k, r in rows.items()},
+              "outside_model_family": [k for k in rows if k in MATERIALS]}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(report, indent=1))
     print(f"wrote {args.out}")

@@ -113,6 +113,8 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
     camera = camera.at_size(size)
     setup = PRESETS[sample.setup]()
     disp = displays.laptop_display() if sample.setup == "laptop" else displays.desktop_display()
+    disp = displays.with_profile(disp, sample.emission)
+    material = sample.material
     grid = SampleGrid(samples.SAMPLE_SIZE, size)
     points = grid.points().reshape(-1, 3)
     P = len(points)
@@ -132,7 +134,7 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
     quad_lit = dataclasses.replace(quad, omega_max=RELIGHT_OMEGA_MAX)
     lw = render.weights_for(lights, disp, quad_lit)
     for v, vs in enumerate(views.values()):
-        relight[v] = camera.expose(render.render(surf, points, vs, disp, lights, quad_lit, lw, progress=tick) + ambient[:, None, :], rng).transpose(1, 0, 2)
+        relight[v] = camera.expose(render.render(surf, points, vs, disp, lights, quad_lit, lw, progress=tick, material=material) + ambient[:, None, :], rng).transpose(1, 0, 2)
     cal = render.render(calibration_surface(size), points, setup, disp, calib, quad_lit, render.weights_for(calib, disp, quad_lit), progress=tick)
     calibration = camera.expose(cal[:, 0, :] + camera.ambient * 0.8, rng)
     del cal
@@ -155,7 +157,7 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
             for i in range(lo, hi, BLOCK):
                 sl = slice(i, min(i + BLOCK, hi))
                 part = render.Surface(*(v[sl] for v in surf))
-                rad = render.render(part, points[sl], setup, disp, photos, quad, weights, progress=tick)
+                rad = render.render(part, points[sl], setup, disp, photos, quad, weights, progress=tick, material=material)
                 shots[sl.start - lo : sl.stop - lo] = camera.expose(rad + ambient[sl, None, :], rng)
                 del rad
             z = shots[:, : 4 * F].reshape(-1, F, 4, 3)
@@ -241,6 +243,9 @@ def _dataset(name, sample, size, seed, setup, disp, camera, quad, photos, views,
 
 
 def capture_attrs(name, sample, size, seed, setup, disp, camera, quad, photos, views) -> dict:
+    """The capture's attributes; ``material`` (:meth:`.brdf.Material.as_dict`) only for samples
+    outside the default family (Beckmann, Schlick F0 = 0.06, equal lobes)."""
+    extra = {} if sample.material == brdf.DEFAULT else {"material": sample.material.as_dict()}
     return {
         "schema_version": SCHEMA_VERSION,
         "kind": "capture",
@@ -258,4 +263,5 @@ def capture_attrs(name, sample, size, seed, setup, disp, camera, quad, photos, v
         "views": {k: v.as_dict() for k, v in views.items()},
         "lights": [list(l) for l in LIGHTS],
         "generator": "paper_repro.simulate.capture.simulate",
+        **extra,
     }

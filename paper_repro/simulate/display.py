@@ -7,17 +7,24 @@ emission is a heavier-tailed rational profile of the emission direction's tangen
 .. math::  E(u) = c\,\Big(1 + \big(\tfrac{u_1}{b_1}\big)^2 + \big(\tfrac{u_2 - m}{b_2(u_2)}\big)^2\Big)^{-q},
 
 with :math:`b_2` taking different values above and below :math:`m` for an asymmetric
-(laptop, TN-like) panel. Grey levels are shown by the thresholded frames of Sec. 4.2, so the
+(laptop, TN-like) panel (``profile="lcd"``, the default). ``profile="flat"`` is an ideal
+Lambertian emitter instead: the same radiance :math:`E(u) = c` in every direction (no cosine
+factor on radiance; the cosine of the emitting area's foreshortening is the renderer's
+:math:`d/D^3`, as for the LCD profile), a screen the model's Gaussian :math:`\tilde N_E` can only
+approach in the limit of an infinitely wide :math:`S`. Grey levels are shown by the thresholded frames of Sec. 4.2, so the
 exposure-averaged radiance is :math:`L_0 + (L_1 - L_0)\,\bar h` with :math:`\bar h` the 8-bit
 level quantised to the frame count, whatever the display's gamma.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import jax.numpy as jnp
 import numpy as np
+
+PROFILES = ("lcd", "flat")
+"""Angular emission profiles a :class:`Display` offers."""
 
 
 @dataclass(frozen=True)
@@ -36,13 +43,21 @@ class Display:
     black_level: float = 0.002
     n_frames: int = 180  # 3 s exposure at 60 Hz (Sec. 4.2)
     name: str = "desktop IPS"
+    profile: str = "lcd"  # angular emission: "lcd" (the rational profile above) or "flat" (Lambertian)
+
+    def __post_init__(self):
+        if self.profile not in PROFILES:
+            raise ValueError(f"unknown emission profile {self.profile!r}; choose one of {PROFILES}")
 
     @property
     def aspect(self) -> float:
         return self.width_px / self.height_px
 
     def emission(self, u_x, u_y):
-        """Radiance towards direction tangent ``(u_x, u_y)`` relative to the screen normal, full white."""
+        """Radiance towards direction tangent ``(u_x, u_y)`` relative to the screen normal, full white:
+        the LCD's rational profile, or the constant ``c`` of a flat (Lambertian) panel."""
+        if self.profile == "flat":
+            return self.c * jnp.ones_like(jnp.asarray(u_x) + jnp.asarray(u_y))
         dy = u_y - self.m_y
         b_y = jnp.where(dy > 0, self.b_y_up, self.b_y_down) if self.b_y_up != self.b_y_down else self.b_y_up
         base = 1.0 + (u_x / self.b_x) ** 2 + (dy / b_y) ** 2
@@ -71,3 +86,8 @@ def desktop_display() -> Display:
 def laptop_display() -> Display:
     """Laptop (TN-like) panel: narrower and asymmetric vertically (the BLUEBOOK setup, Sec. 8)."""
     return Display(width_px=1600, height_px=900, b_x=0.8, b_y_up=0.45, b_y_down=0.75, m_y=0.05, q=1.2, black_level=0.004, name="laptop TN")
+
+
+def with_profile(display: Display, profile: str) -> Display:
+    """``display`` with angular emission ``profile`` ("lcd" or "flat"); the same object if unchanged."""
+    return display if profile == display.profile else replace(display, profile=profile, name=f"{display.name} ({profile})")

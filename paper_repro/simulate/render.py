@@ -20,6 +20,16 @@ pixels). The integrand is split, by linearity, into
   pattern (see :func:`_local_sums`). Accurate down to sigma = 0.004 (Blinn exponent 60 000),
   except where a lobe straddles the screen's edge (first-order there; the window is 0.7%).
 
+The reflectance family is the per-sample :class:`.brdf.Material`. A coloured Fresnel mode (a
+conductor) makes the specular integrand a function of the channel: it is then summed per RGB
+channel. GGX lobes (:func:`.brdf.ggx`) have tails :math:`\propto |y|^{-4}` that no local grid of a
+few standard deviations holds (9 % of the mass lies beyond 4.5 of them), so a narrow GGX lobe is
+split by a smooth partition of unity: in the lobe's own units :math:`u` (:math:`\alpha` per
+axis), the local grid, laid out to :math:`\pm(` ``local_radius`` + :data:`GGX_EXTRA_RADIUS` :math:`)`,
+integrates it times :math:`\chi(|u|) = \tfrac12\operatorname{erfc}((|u| - r_c)/w)`
+(:func:`ggx_taper`), and the global grid the rest, times :math:`1 - \chi` (smooth on the global
+grid's scale), with no overlap and no gap.
+
 None of this uses the analytic model's Gaussians: node placement only needs the mirror point.
 """
 
@@ -31,9 +41,21 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.scipy.special import erfc
 
 from . import brdf
 from .display import Display
+
+GGX_EXTRA_RADIUS = 1.5
+r"""A GGX lobe's local grid reaches ``local_radius`` + this, in units of its :math:`\alpha` (not
+:math:`\sigma = \alpha/\sqrt2`): 6 by default, beyond which 2.7 % of its mass lies."""
+GGX_TAPER = (2.0, 1.0)
+r"""The partition of unity of a narrow GGX lobe (:func:`ggx_taper`): centre :math:`r_c` = the
+local grid's radius minus the first number, width :math:`w` the second (units of :math:`\alpha`).
+At the grid's edge :math:`\chi` = 2e-3 of a lobe 1/37^2 of its peak."""
+GGX_MARGIN = 10.0
+r"""Spectral margin of GGX local grids: the lobe's spectrum decays as :math:`e^{-\alpha|k|}`, not
+as a Gaussian, so the highest integrated frequency keeps 10 (:math:`e^{-10}`), not 6, in hand."""
 
 
 # --- photos: what the screen shows --------------------------------------------------------
@@ -78,7 +100,7 @@ def _rectified(th):
     return jnp.maximum(jnp.stack([s, c, -s, -c], axis=-1), 0.0)
 
 
-def _phase_sums(g, xs, A, photos: PhotoSet, radius: float, n_max: int):
+def _phase_sums(g, xs, A, photos: PhotoSet, radius: float, n_max: int, margin: float = 6.0):
     r"""Sums :math:`\sum_n g_n \max(0, \sin(\theta_f(x_n) + k\pi/2))` of node values ``g``
     (B, n, n) on a local grid (nodes :math:`x = x_s + A u`, u on the square grid of
     ``linspace(-radius, radius, n)``, rows = u_2) over the phases
@@ -102,7 +124,7 @@ def _phase_sums(g, xs, A, photos: PhotoSet, radius: float, n_max: int):
     om = jnp.asarray(np.array(photos.frequencies, np.float32))  # (F, 2)
     u = jnp.linspace(-radius, radius, n, dtype=g.dtype)
     nu = jnp.einsum("bij,fi->bfj", A, om)  # (B, F, 2)
-    harm = _resolved_harmonics(nu, radius, n, n_max)  # (B, F)
+    harm = _resolved_harmonics(nu, radius, n, n_max, margin)  # (B, F)
     ms = np.array((1,) + tuple(2 * k for k in range(1, n_max + 1)), np.float32)
     # e^{i m nu_a u} per axis: (B, F, M, n) cosines and sines
     ph1, ph2 = (nu[..., a, None, None] * ms[:, None] * u for a in (0, 1))
@@ -190,7 +212,8 @@ class Quadrature:
     resolves (:func:`_resolved_harmonics`; the exact kinks where it resolves more). Wider lobes and
     Lambert use the global grid: spacing ``global_spacing`` / 2 for lobes narrower than
     ``coarse_std``, ``global_spacing`` otherwise (Catmull-Rom error below 1e-3 of the lobe's mass,
-    measured in 1-D). Local grid sizes come from ``local_sizes`` (one compiled shape each)."""
+    measured in 1-D). Local grid sizes come from ``local_sizes`` (one compiled shape each); GGX
+    lobes: :meth:`local_size_ggx`."""
 
     global_spacing: float = 0.1
     coarse_std: float = 0.3
@@ -206,6 +229,14 @@ class Quadrature:
         <= 2 pi / (omega_max + 6 / s) screen units (trapezoid aliasing below e^-18)."""
         h_u = min(self.local_step, 2 * np.pi / (self.omega_max * s_max + 6.0))
         need = int(np.ceil(2 * self.local_radius / h_u)) + 1
+        return next((n for n in self.local_sizes if n >= need), self.local_sizes[-1])
+
+    def local_size_ggx(self, a_max: float) -> int:
+        r"""Nodes per axis for a GGX lobe of screen scale :math:`\alpha` = ``a_max`` (units of which
+        the grid spans +-(``local_radius`` + :data:`GGX_EXTRA_RADIUS`)): spacing <= local_step and
+        <= 2 pi / (omega_max alpha + :data:`GGX_MARGIN`)."""
+        h_u = min(self.local_step, 2 * np.pi / (self.omega_max * a_max + GGX_MARGIN))
+        need = int(np.ceil(2 * (self.local_radius + GGX_EXTRA_RADIUS) / h_u)) + 1
         return next((n for n in self.local_sizes if n >= need), self.local_sizes[-1])
 
     def refined(self) -> "Quadrature":
@@ -283,11 +314,13 @@ def _visibility(wi, horizon):
 
 
 def _integrand(x, surf: Surface, p, frame: Frame, display: Display, lobe_mask, with_diffuse: bool,
-               with_specular: bool = True, shadows: bool = True, lobe: int | None = None):
+               with_specular: bool = True, shadows: bool = True, lobe: int | None = None,
+               material: brdf.Material = brdf.DEFAULT):
     """Lambertian and specular radiance densities per unit screen area, ``(dif, spec)`` each
-    (B, N), at screen points x (B, N, 2) lit by full white, to be multiplied by ``a_d`` and
-    ``a_s``. ``lobe_mask`` (B, 2) selects the mixture lobes; the static flags skip work that a
-    chunk of pixels does not need. Component-wise, so that XLA fuses it into few loops."""
+    (B, N) (``spec`` (B, N, 3) for a coloured Fresnel), at screen points x (B, N, 2) lit by full
+    white, to be multiplied by ``a_d`` and ``a_s``. ``lobe_mask`` (B, 2), or (B, 2, N) per node,
+    weighs the mixture lobes (times ``material.lobe_weights``); the static flags skip work that
+    a chunk of pixels does not need. Component-wise, so that XLA fuses it into few loops."""
     T, t = frame.T, frame.t
     x1, x2 = x[..., 0], x[..., 1]
     pc = [p[:, c, None] for c in range(3)]
@@ -308,12 +341,20 @@ def _integrand(x, surf: Surface, p, frame: Frame, display: Display, lobe_mask, w
         wo = frame.E - p
         wo = wo / jnp.linalg.norm(wo, axis=-1, keepdims=True)
         frame_n = brdf.tangent_frame(n, surf.phi)
+        if material.fresnel.coloured:
+            spec = zero[..., None]
         for l, s_l in enumerate(brdf.kurtosis_sigmas(surf.sigma, surf.gamma)):
             if lobe is not None and l != lobe:
                 continue
-            f_l = brdf.specular_lobe(wi, wo[:, None, :], frame_n[:, None, :, :], s_l[:, None], surf.aniso[:, None])
-            spec = spec + 0.5 * f_l * lobe_mask[:, l, None]
-        spec = spec * geometry
+            if material == brdf.DEFAULT:
+                f_l = brdf.specular_lobe(wi, wo[:, None, :], frame_n[:, None, :, :], s_l[:, None], surf.aniso[:, None])
+                spec = spec + 0.5 * f_l * lobe_mask[:, l, None]
+                continue
+            f_l = brdf.specular_lobe(wi, wo[:, None, :], frame_n[:, None, :, :], s_l[:, None], surf.aniso[:, None], material)
+            m_l = lobe_mask[:, l, None] if lobe_mask.ndim == 2 else lobe_mask[:, l]
+            m_l = m_l[..., None] if f_l.ndim == 3 else m_l
+            spec = spec + material.lobe_weights[l] * f_l * m_l
+        spec = spec * (geometry[..., None] if spec.ndim == 3 else geometry)
     return dif, spec
 
 
@@ -325,10 +366,11 @@ def _half_vector_map(x, p, frame_n, wo, frame: Frame):
     return (frame_n[:2] @ H) / (frame_n[2] @ H)
 
 
-def _local_grids(surf: Surface, p, frame: Frame, radius: float, n_nodes: int):
+def _local_grids(surf: Surface, p, frame: Frame, radius: float, n_nodes: int, scale: float = 1.0):
     """The mirror points xs (B, 2) and, for each mixture lobe: grid nodes (B, 2, n^2, 2), node weight (B, 2), the lobe's largest
     screen std (B, 2), whether its mirror ray reaches the screen (B,), and the grid's axes A
-    (B, 2, 2, 2): nodes = mirror point + A u on the square grid u."""
+    (B, 2, 2, 2): nodes = mirror point + A u on the square grid u. ``scale``: the grid's unit in
+    lobe stds (sqrt 2 for GGX lobes, whose unit is alpha); the widths scale with it."""
     wo = frame.E - p
     wo = wo / jnp.linalg.norm(wo, axis=-1, keepdims=True)
     n = surf.normal
@@ -348,6 +390,8 @@ def _local_grids(surf: Surface, p, frame: Frame, radius: float, n_nodes: int):
     nodes, weights, widths, axes = [], [], [], []
     for s_l in brdf.kurtosis_sigmas(surf.sigma, surf.gamma):
         A = Jinv * jnp.stack([s_l * surf.aniso, s_l / surf.aniso], -1)[:, None, :]  # columns scaled (B, 2, 2)
+        if scale != 1.0:
+            A = A * scale
         nodes.append(xs[:, None, :] + U @ jnp.swapaxes(A, -1, -2))
         detA = jnp.abs(A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0])
         weights.append(detA * hu**2)
@@ -356,7 +400,7 @@ def _local_grids(surf: Surface, p, frame: Frame, radius: float, n_nodes: int):
     return xs, jnp.stack(nodes, 1), jnp.stack(weights, 1), jnp.stack(widths, 1), hits, jnp.stack(axes, 1)
 
 
-def _resolved_harmonics(nu, radius: float, n_nodes: int, n_max: int):
+def _resolved_harmonics(nu, radius: float, n_nodes: int, n_max: int, margin: float = 6.0):
     """How many harmonics 2n omega of the rectified patterns a local grid integrates without
     aliasing, per pixel and frequency (B, F), at most ``n_max``; ``nu`` (B, F, 2) = A^T omega, the
     frequencies in grid units.
@@ -364,13 +408,13 @@ def _resolved_harmonics(nu, radius: float, n_nodes: int, n_max: int):
     On the grid u (spacing h, lobe std ~ 1) a term exp(i m nu . u) is integrated to within e^-18
     while |m nu_j| <= 2 pi / h - 6 on both axes (the lobe's spectrum has decayed by then), so the
     harmonics above are left out: the lobe does not see them, and their aliases would be the
-    trapezoid rule's error at the kinks."""
+    trapezoid rule's error at the kinks. ``margin``: the 6 above (:data:`GGX_MARGIN` for GGX)."""
     h = 2 * radius / (n_nodes - 1)
-    m = (2 * np.pi / h - 6.0) / (2 * jnp.max(jnp.abs(nu), -1) + 1e-12)
+    m = (2 * np.pi / h - margin) / (2 * jnp.max(jnp.abs(nu), -1) + 1e-12)
     return jnp.clip(jnp.floor(m), 0, n_max).astype(jnp.int32)
 
 
-def _local_sums(g, nodes, xs, A, photos: PhotoSet, display: Display, radius: float, n_max: int):
+def _local_sums(g, nodes, xs, A, photos: PhotoSet, display: Display, radius: float, n_max: int, margin: float = 6.0):
     r""":math:`\sum_n g_n S_j(x_n)` over a local grid (nodes (B, n^2, 2) = ``xs`` + A u) for every
     photo j: (B, n_photos). :math:`S_j` is the relative radiance (full white = 1, before the
     angular profile) of the continuous pattern above the panel's black level, zero off the screen;
@@ -387,35 +431,87 @@ def _local_sums(g, nodes, xs, A, photos: PhotoSet, display: Display, radius: flo
     if photos.frequencies:
         n = int(round(np.sqrt(N)))
         gw = (g * _window(nodes, display.aspect)).reshape(B, n, n)
-        cols.append(_phase_sums(gw, xs, A, photos, radius, n_max).reshape(B, -1))
+        cols.append(_phase_sums(gw, xs, A, photos, radius, n_max, margin).reshape(B, -1))
     if photos.extras:
         cols.append(jnp.einsum("bn,bnj->bj", g, _levels(nodes, PhotoSet((), photos.extras), display.aspect)))
     bl = display.black_level
     return bl * jnp.sum(g, -1, keepdims=True) + (1.0 - bl) * jnp.concatenate(cols, -1)
 
 
+def ggx_taper(r, radius: float):
+    r"""The local share :math:`\chi(r) = \tfrac12\operatorname{erfc}((r - r_c)/w)` of a narrow GGX
+    lobe at distance ``r`` from its mirror point in its own units (:math:`\alpha`), on a local grid
+    of half-side ``radius`` (:data:`GGX_TAPER`); the global grid takes :math:`1 - \chi`."""
+    return 0.5 * erfc((r - (radius - GGX_TAPER[0])) / GGX_TAPER[1])
+
+
+def _ggx_global_mask(gnodes, xs, axes, use, radius: float):
+    r"""Per node of the global grid (N, 2), the share (B, 2, N) of each lobe that it integrates:
+    :math:`1 - \chi(|A^{-1}(x - x_s)|)` for lobes on their own grids (``use``), 1 otherwise."""
+    out = []
+    for l in range(2):
+        A = axes[:, l]  # (B, 2, 2)
+        det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
+        dx = gnodes[None, :, 0] - xs[:, 0, None]
+        dy = gnodes[None, :, 1] - xs[:, 1, None]
+        u1 = (A[:, 1, 1, None] * dx - A[:, 0, 1, None] * dy) / det[:, None]
+        u2 = (-A[:, 1, 0, None] * dx + A[:, 0, 0, None] * dy) / det[:, None]
+        share = 1.0 - ggx_taper(jnp.sqrt(u1 * u1 + u2 * u2), radius)
+        out.append(jnp.where(use[:, l, None], share, 1.0))
+    return jnp.stack(out, 1)
+
+
 def _render_chunk(surf: Surface, p, frame: Frame, use, gnodes, W, display: Display, photos: PhotoSet,
-                  radius: float, n_nodes: int, spec_global: bool, local: tuple, shadows: bool, n_max: int):
-    """Photos (B, n_photos, 3) of a chunk; ``use`` (B, 2): lobes integrated on their own grids."""
+                  radius: float, n_nodes: int, spec_global: bool, local: tuple, shadows: bool, n_max: int,
+                  material: brdf.Material = brdf.DEFAULT):
+    """Photos (B, n_photos, 3) of a chunk; ``use`` (B, 2): lobes integrated on their own grids
+    (GGX lobes: their cores, the tails on the global grid, :func:`ggx_taper`)."""
+    ggx_tails = material.ggx and any(local)
+    scale = float(np.sqrt(2.0)) if material.ggx else 1.0
+    margin = GGX_MARGIN if material.ggx else 6.0
+    coloured = material.fresnel.coloured
+    if ggx_tails:
+        xs, nodes, weights, _, _, axes = _local_grids(surf, p, frame, radius, n_nodes, scale)
+        mask = _ggx_global_mask(gnodes, xs, axes, use, radius)
+    else:
+        mask = (~use).astype(p.dtype)
     dif, spec = _integrand(jnp.broadcast_to(gnodes, p.shape[:1] + gnodes.shape), surf, p, frame, display,
-                           (~use).astype(p.dtype), True, spec_global, shadows)
+                           mask, True, spec_global, shadows, material=material)
     out = (dif @ W)[..., None] * surf.a_d[:, None, :]
-    spec_sum = spec @ W if spec_global else 0.0
+    if spec_global:
+        spec_sum = jnp.einsum("bnc,nj->bjc", spec, W) if coloured else spec @ W
+    else:
+        spec_sum = 0.0
     if any(local):
-        xs, nodes, weights, _, _, axes = _local_grids(surf, p, frame, radius, n_nodes)
+        if not ggx_tails:
+            xs, nodes, weights, _, _, axes = _local_grids(surf, p, frame, radius, n_nodes)
+        if material.ggx:
+            u = jnp.linspace(-radius, radius, n_nodes)
+            U = jnp.stack(jnp.meshgrid(u, u), -1).reshape(-1, 2)
+            taper = ggx_taper(jnp.sqrt(jnp.sum(U * U, -1)), radius)  # (n^2,), at the nodes' u
         for l in range(2):
             if not local[l]:
                 continue
             onehot = jnp.zeros((p.shape[0], 2), p.dtype).at[:, l].set(use[:, l].astype(p.dtype))
-            _, sl = _integrand(nodes[:, l], surf, p, frame, display, onehot, False, True, shadows, lobe=l)
-            spec_sum = spec_sum + _local_sums(sl * weights[:, l, None], nodes[:, l], xs, axes[:, l], photos, display, radius, n_max)
+            _, sl = _integrand(nodes[:, l], surf, p, frame, display, onehot, False, True, shadows, lobe=l, material=material)
+            w_l = weights[:, l, None] * taper if material.ggx else weights[:, l, None]
+            args = (nodes[:, l], xs, axes[:, l], photos, display, radius, n_max)
+            if coloured:
+                part = jnp.stack([_local_sums(sl[..., c] * w_l, *args, margin) for c in range(3)], -1)
+            elif material == brdf.DEFAULT:
+                part = _local_sums(sl * w_l, *args)
+            else:
+                part = _local_sums(sl * w_l, *args, margin)
+            spec_sum = spec_sum + part
+    if coloured:
+        return out + spec_sum * surf.a_s[:, None, :]
     return out + jnp.asarray(spec_sum)[..., None] * surf.a_s[:, None, :]
 
 
 _render_chunk_jit = jax.jit(
-    _render_chunk, static_argnames=("display", "photos", "radius", "n_nodes", "spec_global", "local", "shadows", "n_max")
+    _render_chunk, static_argnames=("display", "photos", "radius", "n_nodes", "spec_global", "local", "shadows", "n_max", "material")
 )
-_local_grids_jit = jax.jit(_local_grids, static_argnames=("radius", "n_nodes"))
+_local_grids_jit = jax.jit(_local_grids, static_argnames=("radius", "n_nodes", "scale"))
 
 
 def _as_surface(surf: Surface, sl, pad) -> Surface:
@@ -423,14 +519,19 @@ def _as_surface(surf: Surface, sl, pad) -> Surface:
 
 
 def render(surf: Surface, points, setup, display: Display, photos: PhotoSet, quad: Quadrature = Quadrature(),
-           weights: tuple | None = None, camera=None, chunk: int = 256, progress=None) -> np.ndarray:
+           weights: tuple | None = None, camera=None, chunk: int = 256, progress=None,
+           material: brdf.Material = brdf.DEFAULT) -> np.ndarray:
     """Radiance (P, n_photos, 3) reflected towards the camera by every point of ``points`` (P, 3)
     under every photo of ``photos``; ``camera`` overrides ``setup.E`` (new views). ``weights``
-    (the pair of :func:`weights_for`) are computed if not given.
+    (the pair of :func:`weights_for`) are computed if not given; ``material``: the reflectance
+    family (:class:`.brdf.Material`).
 
     The work per chunk of pixels follows what the chunk needs: lobes narrower than
     ``quad.switch_std`` on their own grids (sized for the widest of them), the rest on the
-    global grid; no specular or shadow terms where there are none."""
+    global grid; no specular or shadow terms where there are none. For GGX lobes the
+    thresholds apply to the Beckmann-equivalent width (sigma), the fine global grid to cores
+    (std sigma / sqrt 2) narrower than ``quad.coarse_std`` and to the tails of the lobes on
+    their own grids, and the local grids are sized by :meth:`Quadrature.local_size_ggx`."""
     coarse, fine = weights_for(photos, display, quad) if weights is None else weights
     E = setup.E if camera is None else np.asarray(camera, dtype=np.float64)
     frame = Frame(*(jnp.asarray(v, jnp.float32) for v in (setup.T, setup.t, setup.screen_normal, E)))
@@ -452,8 +553,14 @@ def render(surf: Surface, points, setup, display: Display, photos: PhotoSet, qua
     widths, hits = np.concatenate(widths), np.concatenate(hits)
     specular = np.asarray(surf.a_s).max(axis=-1) > 0
     use_all = hits[:, None] & (widths < quad.switch_std) & specular[:, None]
-    need = np.array([quad.local_size(float(w[u].max())) if u.any() else 0 for w, u in zip(widths, use_all)])
-    fine_needed = np.any(specular[:, None] & ~use_all & (widths < quad.coarse_std), axis=1)
+    if material.ggx:
+        need = np.array([quad.local_size_ggx(float(np.sqrt(2.0) * w[u].max())) if u.any() else 0 for w, u in zip(widths, use_all)])
+        fine_needed = np.any(specular[:, None] & ~use_all & (widths / np.sqrt(2.0) < quad.coarse_std), axis=1) | np.any(use_all, axis=1)
+        radius = quad.local_radius + GGX_EXTRA_RADIUS
+    else:
+        need = np.array([quad.local_size(float(w[u].max())) if u.any() else 0 for w, u in zip(widths, use_all)])
+        fine_needed = np.any(specular[:, None] & ~use_all & (widths < quad.coarse_std), axis=1)
+        radius = quad.local_radius
     order = np.lexsort((need, fine_needed))
     for i in range(0, P, chunk):
         idx = order[i : i + chunk]
@@ -464,11 +571,11 @@ def render(surf: Surface, points, setup, display: Display, photos: PhotoSet, qua
         use = use_all[idx_p]
         local = tuple(bool(np.any(use[:, l])) for l in range(2))
         n_nodes = int(need[idx_p].max()) if any(local) else 3
-        spec_global = bool(np.any(specular[idx_p][:, None] & ~use))
+        spec_global = bool(np.any(specular[idx_p][:, None] & ~use)) or (material.ggx and any(local))
         shadows = bool(np.any(np.asarray(part.horizon) > -np.pi / 2 + 1e-6))
         gnodes, W = grids[int(fine_needed[idx_p].any())]
         res = _render_chunk_jit(part, pts, frame, jnp.asarray(use), gnodes, W, display, photos,
-                                quad.local_radius, n_nodes, spec_global, local, shadows, quad.harmonics)
+                                radius, n_nodes, spec_global, local, shadows, quad.harmonics, material)
         out[idx] = np.asarray(res)[: len(idx)]
         if progress is not None:
             progress(len(idx))

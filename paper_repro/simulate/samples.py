@@ -1,4 +1,4 @@
-"""Procedural material samples with ground truth: stand-ins for the paper's datasets (Sec. 8, Fig. 6,
+r"""Procedural material samples with ground truth: stand-ins for the paper's datasets (Sec. 8, Fig. 6,
 7, 8, 11) and the white paper of the monitor calibration (App. A).
 
 Each generator returns a :class:`Sample` of maps on the ``size x size`` pixel grid of a 1.2-unit
@@ -6,6 +6,34 @@ Each generator returns a :class:`Sample` of maps on the ``size x size`` pixel gr
 :mod:`.brdf`), glossiness ``sigma``, kurtosis ``gamma``, a height field (normals follow from it),
 anisotropy ``aniso`` and its direction ``phi``, and whether screen light is self-shadowed.
 Everything is drawn from ``numpy.random.default_rng(seed)``: the same seed gives the same sample.
+
+Each sample also names its reflectance family, a :class:`.brdf.Material` (``material``), and its
+screen's angular emission (``emission``: ``"lcd"`` or ``"flat"``, :mod:`.display`). The paper's
+datasets and the failure cases use the default family (Beckmann lobes, Schlick with
+:math:`F_0 = 0.06`, equal mixture weights: the analytic model's own assumptions up to the lobe
+shape). The material samples depart from it (:data:`MATERIALS`), to judge the fit on
+reflectance it does not model. What their truth maps mean, in every case in the sense of
+:mod:`.brdf` (:math:`f_r = a_d/\pi + a_s\,\frac{F}{F(1)}\,\frac{DG}{4\cos\theta_i\cos\theta_o}`):
+
+* ``a_d``: the Lambertian albedo (0 for ``copper``);
+* ``a_s``: the lobes' total albedo at normal incidence. Schlick: as the store's convention has it
+  (the fit divides its observed albedo by Schlick's factor with :math:`F_0 = 0.06`). Exact
+  dielectric (``plastic``, ``layered``): a single interface of index 1.5 reflects
+  :math:`F(1) = 0.04` at normal incidence, so a lobe of that interface alone has ``a_s`` = 0.04
+  (``layered`` adds a wider lobe of its own albedo). Conductor (``copper``): ``a_s`` is the
+  normal-incidence reflectance per channel, :math:`F(1)` of copper's complex index
+  (:data:`.brdf.COPPER`, about (0.95, 0.62, 0.51)), times a tarnish factor in [0.8, 1];
+* ``sigma``, ``gamma``: the lobes' widths :math:`\sigma_{1,2} = c\sigma/\gamma,\ c\sigma\gamma`
+  as in App. C. For GGX lobes ``sigma`` is Beckmann-equivalent: each lobe's GGX roughness is
+  :math:`\alpha_l = \sqrt2\,\sigma_l` (the common matching :math:`\alpha_{GGX} = m_{Beckmann}`,
+  which gives the two distributions the same peak; :mod:`.brdf`), so the GGX roughness "alpha"
+  quoted below is :math:`\sqrt2\,\sigma`. ``satin``, ``plastic`` and ``copper`` have
+  :math:`\gamma` = 1.1-1.15: their two lobes' alphas lie within 15 % of :math:`\sqrt2\,\sigma`, one
+  GGX-like lobe (:math:`\gamma` stays above 1, which the store's :math:`\log(\gamma - 1)` needs);
+* with unequal ``material.lobe_weights`` :math:`(w_1, w_2)` (``layered``), the narrow lobe
+  carries :math:`w_1 a_s` and the wide one :math:`w_2 a_s`: the truth still gives the total
+  albedo and the two widths, and the weights are in the capture's ``material`` attribute (the
+  model, whose two lobes weigh 1/2 each, cannot take them).
 """
 
 from __future__ import annotations
@@ -15,6 +43,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
+
+from . import brdf
 
 SAMPLE_SIZE = 1.2
 """Side of the sample square in world units (screen half-width = pi)."""
@@ -33,6 +63,8 @@ class Sample:
     shadowed: bool = False
     setup: str = "desktop"
     description: str = ""
+    material: brdf.Material = brdf.DEFAULT
+    emission: str = "lcd"  # the screen's angular emission profile (display.PROFILES)
 
     @property
     def size(self) -> int:
@@ -236,7 +268,106 @@ def towel(n, seed=0):
     return Sample("towel", **maps, shadowed=True, description="failure case: towel with self-shadowing (Fig. 11)")
 
 
-GENERATORS = {f.__name__: f for f in (paper, paper_laptop, mix, pynchon, eco, crumpled, tile, bluebook, brushed, towel)}
+# --- materials outside the model's family ----------------------------------------------------
+
+SQRT2 = float(np.sqrt(2.0))
+
+
+def _sigma_of_alpha(alpha):
+    r"""Beckmann-equivalent glossiness of a GGX roughness: :math:`\sigma = \alpha/\sqrt2` (:mod:`.brdf`)."""
+    return np.asarray(alpha, float) / SQRT2
+
+
+def _mixture_of(sigma_narrow, sigma_wide):
+    r"""(sigma, gamma) of App. C's mixture whose lobes have widths ``sigma_narrow`` and
+    ``sigma_wide``: :math:`\gamma = \sqrt{\sigma_2/\sigma_1}`, :math:`\sigma = \sigma_1\gamma/c`."""
+    gamma = np.sqrt(np.asarray(sigma_wide, float) / np.asarray(sigma_narrow, float))
+    c = np.sqrt(2.0 / (gamma**-2 + gamma**2))
+    return sigma_narrow * gamma / c, gamma
+
+
+def satin(n, seed=0):
+    """Satin-finish paint or fabric: a weak, wide GGX lobe (a_s 0.03-0.08, GGX alpha 0.25-0.45,
+    Schlick Fresnel) over a coloured diffuse base, woven in two colours, with a soft weave relief."""
+    rng = np.random.default_rng(seed)
+    X, Y = _grid(n)
+    maps = _base(n, [0.55, 0.22, 0.28], 0.05, 0.25, 1.15)
+    weave = 0.5 + 0.5 * np.sin(2 * np.pi * 5 * (X + 0.15 * _noise(rng, n, 0.2)))
+    band = ndimage.gaussian_filter(((Y > -0.25) & (Y < 0.3)).astype(float), 1.0)
+    _paint(maps, band, a_d=[0.2, 0.3, 0.55])
+    sheen = np.clip(0.5 + 0.5 * _noise(rng, n, 0.15, 2), 0, 1)
+    maps["a_s"] = np.repeat((0.03 + 0.05 * sheen * (0.6 + 0.4 * weave))[..., None], 3, -1)
+    maps["sigma"] = _sigma_of_alpha(0.45 - 0.2 * sheen)
+    maps["height"] = 0.0015 * weave + 0.001 * _noise(rng, n, 0.1)
+    return Sample("satin", **maps, material=brdf.Material("ggx"),
+                  description="satin: weak wide GGX lobe (Schlick) over a two-coloured woven diffuse base")
+
+
+def plastic(n, seed=0):
+    """Moulded plastic: exact dielectric Fresnel of index 1.5 (a_s = F(1) = 0.04), GGX alpha
+    0.05 (polished) to 0.15 (textured), coloured diffuse parts, a raised rim and small sink marks."""
+    rng = np.random.default_rng(seed)
+    X, Y = _grid(n)
+    maps = _base(n, [0.65, 0.08, 0.06], 0.04, _sigma_of_alpha(0.05), 1.1)  # red, polished
+    blue = (X > 0.1) & (Y < 0.2)
+    _paint(maps, ndimage.gaussian_filter(blue.astype(float), 0.7), a_d=[0.05, 0.15, 0.5])
+    yellow = (X - 0.45) ** 2 + (Y - 0.55) ** 2 < 0.09
+    _paint(maps, ndimage.gaussian_filter(yellow.astype(float), 0.7), a_d=[0.7, 0.55, 0.05])
+    textured = ndimage.gaussian_filter((Y < -0.1).astype(float), 1.0)  # a textured band, alpha 0.11-0.15
+    maps["sigma"] = _sigma_of_alpha(0.05 + textured * (0.08 + 0.02 * _noise(rng, n, 0.1)))
+    rim = np.clip(1 - np.abs(np.hypot(X + 0.4, Y - 0.35) - 0.35) / 0.05, 0, 1)
+    sinks = np.zeros((n, n))
+    for c in rng.uniform(-0.8, 0.8, (4, 2)):
+        sinks = np.maximum(sinks, np.clip(1 - np.hypot(X - c[0], Y - c[1]) / 0.1, 0, 1) ** 2)
+    maps["height"] = 0.004 * rim - 0.0015 * sinks + 0.0003 * _noise(rng, n, 0.05)
+    return Sample("plastic", **maps, material=brdf.Material("ggx", brdf.Fresnel.dielectric(1.5)),
+                  description="plastic: exact dielectric Fresnel (IOR 1.5), GGX alpha 0.05-0.15, coloured diffuse")
+
+
+def copper(n, seed=0):
+    """Polished and hammered copper: conductor Fresnel of copper's complex index per RGB channel
+    (:data:`.brdf.COPPER`), GGX alpha 0.02 (polished) to 0.06 (worn), no diffuse at all; a_s is
+    the normal-incidence reflectance F(1) per channel times a tarnish factor in [0.8, 1]."""
+    rng = np.random.default_rng(seed)
+    X, Y = _grid(n)
+    fresnel = brdf.Fresnel.conductor(*brdf.COPPER)
+    maps = _base(n, 0.0, fresnel.normal_incidence(), _sigma_of_alpha(0.02), 1.1)
+    worn = np.clip(0.5 + _noise(rng, n, 0.2, 2), 0, 1)
+    maps["sigma"] = _sigma_of_alpha(0.02 + 0.04 * worn)
+    tarnish = np.clip(0.5 + 0.5 * _noise(rng, n, 0.12), 0, 1)
+    maps["a_s"] = maps["a_s"] * (1.0 - 0.2 * tarnish)[..., None]
+    dents = np.zeros((n, n))
+    for c in rng.uniform(-0.9, 0.9, (14, 2)):
+        dents = np.maximum(dents, np.clip(1 - np.hypot(X - c[0], Y - c[1]) / 0.12, 0, 1) ** 2)
+    maps["height"] = -0.002 * dents * (X < 0.2) + 0.0002 * _noise(rng, n, 0.05)  # hammered left, polished right
+    return Sample("copper", **maps, material=brdf.Material("ggx", fresnel),
+                  description="copper: conductor Fresnel (complex IOR per RGB), GGX alpha 0.02-0.06, no diffuse")
+
+
+def layered(n, seed=0):
+    """Lacquered wood: a narrow GGX lobe (the lacquer, alpha 0.03-0.05) and a wide one (the wood
+    below, alpha 0.25-0.35), weights 0.3 and 0.7 of a_s (0.1-0.18), dielectric Fresnel of index
+    1.5, over a diffuse wood grain."""
+    rng = np.random.default_rng(seed)
+    X, Y = _grid(n)
+    maps = _base(n, [0.45, 0.27, 0.13], 0.14, 0.1, 2.0)
+    grain = 0.5 + 0.5 * np.sin(2 * np.pi * (6 * Y + 1.5 * _noise(rng, n, 0.3, 2)))
+    maps["a_d"] = maps["a_d"] * (0.7 + 0.3 * grain)[..., None]
+    worn = np.clip(0.5 + _noise(rng, n, 0.15), 0, 1)
+    maps["a_s"][:] = (0.18 - 0.08 * worn)[..., None]
+    sig, gam = _mixture_of(_sigma_of_alpha(0.03 + 0.02 * worn), _sigma_of_alpha(0.25 + 0.1 * grain))
+    maps["sigma"], maps["gamma"] = sig, gam
+    maps["height"] = 0.0008 * grain + 0.0004 * _noise(rng, n, 0.08)
+    return Sample("layered", **maps, material=brdf.Material("ggx", brdf.Fresnel.dielectric(1.5), (0.3, 0.7)),
+                  description="layered: lacquer (narrow GGX) over wood (wide GGX), lobe weights 0.3/0.7, dielectric Fresnel")
+
+
+MATERIALS = ("satin", "plastic", "copper", "layered")
+"""The samples outside the analytic model's family (GGX lobes, exact Fresnel, unequal lobes)."""
+
+
+GENERATORS = {f.__name__: f for f in (paper, paper_laptop, mix, pynchon, eco, crumpled, tile, bluebook, brushed, towel,
+                                      satin, plastic, copper, layered)}
 """Every sample by name."""
 
 
