@@ -8,7 +8,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
 SIZE    ?= 128
-SAMPLES := paper paper_laptop mix pynchon eco crumpled tile bluebook brushed towel
+SAMPLES := paper paper_laptop mix pynchon eco crumpled tile bluebook brushed towel satin plastic copper layered
 
 # the small workspace of make test's notebooks: paper_repro.notebooks.NBVAL_ENV under this directory
 # (tests/test_packaging.py keeps the two equal). Absolute, since nbval's kernels run in notebooks/.
@@ -60,7 +60,7 @@ data: $(STAMP)  ## simulate every sample into data/NAME_$(SIZE).zarr (existing s
 bench: $(STAMP)  ## benchmarks, report in figures/benchmark.json
 	$(BIN)/python -m paper_repro.bench --out figures/benchmark.json
 
-accuracy: $(STAMP)  ## issue 4's accuracy table at 256 (six samples fitted and scored with their floors), figures/accuracy_256.json
+accuracy: $(STAMP)  ## the accuracy table at 256 (the six datasets and four materials outside the model's family, fitted and scored with their floors), figures/accuracy_256.json
 	$(BIN)/python -m paper_repro.accuracy --size 256 --out figures/accuracy_256.json
 
 clean:  ## remove generated figures, fits, caches and the virtual environment (data/ is kept)

@@ -1,4 +1,4 @@
-"""Issue 4's accuracy table: the paper's six samples simulated, fitted and scored against their
+"""The accuracy table: the paper's six samples simulated, fitted and scored against their
 ground truth at one size (:func:`paper_repro.evaluate.evaluate`), then the four material samples
 outside the analytic model's family (:data:`paper_repro.simulate.samples.MATERIALS`: GGX lobes,
 exact dielectric and conductor Fresnel, unequal lobes), next to the two floors of
@@ -12,7 +12,7 @@ exact dielectric and conductor Fresnel, unequal lobes), next to the two floors o
 
 ``python -m paper_repro.accuracy --size 256 --out figures/accuracy_256.json`` (``make accuracy``):
 about 30 minutes at 256 on this 2-core CPU (31 min measured beside other jobs), the captures
-simulated first where missing. Each number is compared with the issue's goal (:data:`GOALS`) in
+simulated first where missing, plus the four material samples. Each number is compared with its goal (:data:`GOALS`) in
 the printed table. The goals are set for the six datasets; the material samples' rows are
 marked against the same numbers to show how far a fit of the model gets on reflectance it does
 not model (``copper`` has no diffuse albedo, so its relative a_d error has no scale; ``plastic``'s
@@ -33,7 +33,7 @@ from .pipeline import ROOT, SAMPLES, Workspace
 from .simulate.samples import MATERIALS
 
 GOALS = {"normal_median_deg": 1.5, "a_d_median_rel": 0.05, "a_s_median_rel": 0.15, "psnr_capture_db": 35.0, "psnr_new_views_db": 30.0}
-"""Issue 4's goals on the six samples at 256 x 256 with noise (upper bounds for errors, lower
+"""The accuracy goals on the six samples at 256 x 256 with noise (upper bounds for errors, lower
 bounds for PSNR: the capture view, and every new view)."""
 
 
@@ -73,7 +73,7 @@ def format_row(name: str, row: dict) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description="Issue 4's accuracy table: fit the six samples and the four material samples, "
+    ap = argparse.ArgumentParser(description="The accuracy table: fit the six samples and the four material samples, "
                                              "and score them against the truth.")
     ap.add_argument("--size", type=int, default=256)
     ap.add_argument("--out", type=Path, default=ROOT / "figures" / "accuracy_256.json")

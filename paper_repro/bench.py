@@ -7,15 +7,19 @@ measured side by side in the same process. Not a test: machines here are noisy.
 Sections of the report:
 
 * ``model``: spectrum, compact Jacobian and full Jacobian of Eq. (10) for ``size**2`` pixels x
-  33 frequencies x 3 channels, processed in chunks (issue goal: spectrum + Jacobian for 512x512
+  33 frequencies x 3 channels, processed in chunks (goal: spectrum + Jacobian for 512x512
   pixels in <= 2 s on a 2-core CPU); also the compact Jacobian by plain forward-mode AD through
   the whole spectrum, the alternative to :func:`paper_repro.model.geometric_jacobian`'s rule.
-* ``simulate``: a whole simulated capture (issue goals: 256x256 in <= 3 min, 1024x1024 in <= 45
+* ``simulate``: a whole simulated capture (goals: 256x256 in <= 3 min, 1024x1024 in <= 45
   min, peak memory <= 4 GiB).
 * ``analytic_vs_quadrature``: the analytic spectrum against brute-force uniform-grid integration
   of Eq. (9) at matched accuracy (the coarsest grid whose error is <= 1e-3 of the pixel's
   spectral peak, measured against the adaptive reference), per glossiness (paper Sec. 6:
   "several orders of magnitude faster"; goal >= 1000x).
+* ``lm_comparison``: the per-pixel LM against optimistix's and jaxopt's (``--lm-pixels``).
+* ``fit``: a whole reconstruction, first with an empty compilation cache, then warm (``--fit-capture``).
+* ``calibrate``: the monitor calibration of App. A at the default 400 pixels, cold, again in the
+  same process and warm (``--calibrate-capture``; goals <= 60 s cold, <= 10 s warm).
 """
 
 from __future__ import annotations
@@ -240,6 +244,36 @@ def bench_fit(capture: str, monitor: str, per_pixel_size: int | None = None) -> 
             "paper_matlab_quad_core_s": paper, "goal_total_s": 120.0 if cold["size"] == 1024 else None, "goal_peak_rss_gib": 8.0}
 
 
+def bench_calibrate(capture: str, n_pixels: int = 400) -> dict:
+    """Wall time of the monitor calibration (App. A, :func:`paper_repro.calibration.calibrate_monitor`)
+    of a white-paper capture at the default pixel count: in a fresh process with an empty
+    compilation cache (``cold``, the first ``paper-repro calibrate`` on a machine), once more in
+    the same process (``same_process``), and in another process that finds the compiled programs
+    in the cache (``warm``)."""
+    import os
+    import subprocess
+    import sys
+    import tempfile
+
+    code = (
+        "import json, time\n"
+        "from paper_repro import calibration, store\n"
+        f"ds = store.open_capture({capture!r}); times = []\n"
+        "for _ in range(2):\n"
+        f"    t = time.perf_counter(); em, rep = calibration.calibrate_monitor(ds, reference_albedo=0.8, n_pixels={n_pixels})\n"
+        "    times.append(time.perf_counter() - t)\n"
+        "print(json.dumps({'seconds': times, 'pixels': rep['pixels'], 'evaluations': rep['evaluations'], "
+        "'jacobian_evaluations': rep['jacobian_evaluations'], 'relative_rms_after': rep['relative_rms_after']}))\n"
+    )
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "PAPER_REPRO_JAX_CACHE": cache}
+        cold, warm = (json.loads(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                                                env=env).stdout.strip().splitlines()[-1]) for _ in range(2))
+    return {"capture": capture, "pixels": cold["pixels"], "cold_s": cold["seconds"][0], "same_process_s": cold["seconds"][1],
+            "warm_s": warm["seconds"][0], "evaluations": cold["evaluations"], "jacobian_evaluations": cold["jacobian_evaluations"],
+            "relative_rms_after": cold["relative_rms_after"], "goal_cold_s": 60.0, "goal_warm_s": 10.0}
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=512, help="pixels per side for the model throughput")
@@ -252,6 +286,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--lm-pixels", type=int, default=4096, help="pixels of the LM comparison (0: skip)")
     ap.add_argument("--fit-capture", default=None, help="capture store to reconstruct (e.g. data/pynchon_1024.zarr)")
     ap.add_argument("--fit-monitor", default=None, help="monitor calibration JSON for --fit-capture")
+    ap.add_argument("--calibrate-capture", default=None, help="white-paper capture store to time the monitor calibration on (e.g. data/paper_128.zarr)")
     ap.add_argument("--skip", nargs="*", default=[], choices=["model", "quadrature", "simulate"], help="sections to leave out")
     args = ap.parse_args(argv)
     report = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(), "jax": jax.__version__, "device": str(jax.devices()[0])}}
@@ -265,6 +300,8 @@ def main(argv=None) -> dict:
         report["lm_comparison"] = bench_lm(args.lm_pixels)
     if args.fit_capture:
         report["fit"] = bench_fit(args.fit_capture, args.fit_monitor)
+    if args.calibrate_capture:
+        report["calibrate"] = bench_calibrate(args.calibrate_capture)
     # Merge into an existing report (other benchmarks write their own sections).
     old = json.loads(args.out.read_text()) if args.out.exists() else {}
     old.update(report)
@@ -292,6 +329,10 @@ def main(argv=None) -> dict:
         for label, r in (("empty compilation cache", f), ("warm compilation cache", f["warm"])):
             print(f"fit {f['size']}x{f['size']}, {label}: " + ", ".join(f"{k} {v:.1f} s" for k, v in r["timings_s"].items())
                   + f"; peak {r['peak_rss_gib']:.2f} GiB (paper: about 2 h in Matlab on a quad-core laptop)")
+    if "calibrate" in report:
+        c = report["calibrate"]
+        print(f"monitor calibration, {c['pixels']} pixels: {c['cold_s']:.1f} s with an empty compilation cache (goal 60 s), "
+              f"{c['same_process_s']:.1f} s again in the same process, {c['warm_s']:.1f} s in a process with the cache (goal 10 s)")
     print(f"report written to {args.out}")
     return report
 

@@ -9,11 +9,12 @@ the radiometric scale so that the albedo variables will be in proportion to the 
 albedo."
 
 The four unknowns are :class:`~paper_repro.emission.MonitorEmission`'s ``c_E``, ``s_x``, ``s_y``,
-``m_y``; they enter the model through :math:`N_E` only, so the residual is re-evaluated by
-:func:`paper_repro.model.precompute` for each trial (a few hundred pixels: cheap), and fitted by
-a trust-region least-squares solver (``scipy.optimize.least_squares``, finite differences, the
-spreads and peak kept positive).
-``reference_albedo`` is the calibration sheet's albedo when it is known (1 in the paper).
+``m_y``; they enter the model through :math:`N_{WE}` and the diffuse spectra only
+(:func:`paper_repro.model.geometry_terms`, which takes them as traced values). The residual is
+one compiled program, its Jacobian is JAX's exact forward-mode derivative of it, and a
+trust-region least-squares solver (``scipy.optimize.least_squares``, the spreads and peak kept
+positive) fits them. ``reference_albedo`` is the calibration sheet's albedo when it is known (1 in
+the paper).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import xarray as xr
@@ -30,6 +32,9 @@ from .emission import MonitorEmission
 from .errors import UserError
 from .setup import Setup
 
+BOUNDS = ([1e-3, 0.05, 0.05, -2.0], [1e3, 10.0, 10.0, 2.0])
+"""Bounds of (c_E, s_x, s_y, m_y) in the fit (this project's; the paper gives none)."""
+
 
 def _subset(n: int, count: int) -> np.ndarray:
     k = max(2, int(round(np.sqrt(count))))
@@ -37,12 +42,26 @@ def _subset(n: int, count: int) -> np.ndarray:
     return idx
 
 
+def _residual_of(q, theta, Z, mask, scale, pre: model.Precomputed, x0, d, aspect: float):
+    """The calibration's residual vector (real and imaginary parts) for emission parameters ``q``."""
+    we, K = model.geometry_terms(pre.pixels.p, x0, d, pre.frame, aspect, q)
+    r = (model.spectrum(theta, pre._replace(pixels=pre.pixels._replace(we=we, K=K))) - Z) * mask / scale
+    return jnp.concatenate([r.real.ravel(), r.imag.ravel()])
+
+
+_residual = jax.jit(_residual_of, static_argnames=("aspect",))
+_jacobian = jax.jit(jax.jacfwd(_residual_of), static_argnames=("aspect",))
+"""Compiled once per pixel count and screen: every calibration of that size reuses them."""
+
+
 def calibrate_monitor(ds: xr.Dataset, reference_albedo: float = 1.0, n_pixels: int = 400,
-                      initial: MonitorEmission = MonitorEmission()) -> tuple[MonitorEmission, dict]:
+                      initial: MonitorEmission = MonitorEmission(), progress: bool = False) -> tuple[MonitorEmission, dict]:
     """Fit the monitor emission Gaussian to a white-paper capture store ``ds`` (App. A).
 
-    Returns the emission and a report (relative RMS residual before and after, the pixels used)."""
+    Returns the emission and a report (relative RMS residual before and after, the pixels used,
+    the residual and Jacobian evaluations)."""
     from scipy.optimize import least_squares
+    from tqdm.auto import tqdm
 
     from .fit import measurements
 
@@ -51,26 +70,33 @@ def calibrate_monitor(ds: xr.Dataset, reference_albedo: float = 1.0, n_pixels: i
     m = measurements(ds)
     N = m.Z.shape[0]
     idx = _subset(N, n_pixels)
-    Z = m.Z[np.ix_(idx, idx)].reshape(-1, *m.Z.shape[2:])
-    mask = m.mask[np.ix_(idx, idx)].reshape(Z.shape)
+    Z = jnp.asarray(m.Z[np.ix_(idx, idx)].reshape(-1, *m.Z.shape[2:]))
+    mask = jnp.asarray(m.mask[np.ix_(idx, idx)].reshape(Z.shape), jnp.float32)
     pts = m.points[np.ix_(idx, idx)].reshape(-1, 3)
     theta = jnp.asarray(np.tile(model.pack(np.full(3, reference_albedo), np.zeros(3), 0.1, 1.5, np.zeros(2)), (len(pts), 1)), jnp.float32)
-    scale = float(np.abs(Z[:, 0]).mean())
+    scale = float(np.abs(np.asarray(Z[:, 0])).mean())
+    pre = model.precompute(m.setup, pts, initial, m.frequencies, dtype=jnp.float32)
+    x0, d = (jnp.asarray(v, jnp.float32) for v in m.setup.foot(pts))
+    aspect = m.setup.aspect
 
-    def emission(q):
-        return MonitorEmission(*(float(v) for v in q))
+    args = (theta, Z, mask, jnp.float32(scale), pre, x0, d)
+    residual = lambda q: _residual(q, *args, aspect=aspect)
+    jacobian = lambda q: _jacobian(q, *args, aspect=aspect)
+    bar = tqdm(desc="calibrate: least-squares evaluations", unit="eval", disable=not progress)
 
-    def residual(q):
-        pre = model.precompute(m.setup, pts, emission(q), m.frequencies, dtype=jnp.float32)
-        r = (np.asarray(model.spectrum(theta, pre)) - Z) * mask / scale
-        return np.concatenate([r.real.ravel(), r.imag.ravel()]).astype(np.float64)
+    def fun(q):
+        bar.update(1)
+        return np.asarray(residual(jnp.asarray(q, jnp.float32)), np.float64)
+
+    def jac(q):
+        return np.asarray(jacobian(jnp.asarray(q, jnp.float32)), np.float64)
 
     q0 = initial.as_array()
-    r0 = residual(q0)
-    # finite differences of 1e-3 (the model is float32); spreads and peak kept positive
-    sol = least_squares(residual, q0, method="trf", diff_step=1e-3, x_scale="jac", bounds=([1e-3, 0.05, 0.05, -2.0], [1e3, 10.0, 10.0, 2.0]))
-    fitted = emission(sol.x)
-    report = {"reference_albedo": reference_albedo, "pixels": int(len(pts)), "evaluations": int(sol.nfev),
+    r0 = fun(q0)
+    sol = least_squares(fun, q0, jac=jac, method="trf", x_scale="jac", bounds=BOUNDS)
+    bar.close()
+    fitted = MonitorEmission(*(float(v) for v in sol.x))
+    report = {"reference_albedo": reference_albedo, "pixels": int(len(pts)), "evaluations": int(sol.nfev), "jacobian_evaluations": int(sol.njev),
               "relative_rms_before": float(np.sqrt(np.mean(r0**2))), "relative_rms_after": float(np.sqrt(np.mean(sol.fun**2))),
               "emission": {"c_E": fitted.c_E, "s_x": fitted.s_x, "s_y": fitted.s_y, "m_y": fitted.m_y}}
     return fitted, report

@@ -219,7 +219,7 @@ def _calibrate(args) -> int:
     _positive("--pixels", args.pixels, 4)
     out = output(args.out, "monitor", args.overwrite, inputs=(args.store,))
     ds = open_capture(args.store)
-    emission, report = calibrate_monitor(ds, reference_albedo=args.reference_albedo, n_pixels=args.pixels)
+    emission, report = calibrate_monitor(ds, reference_albedo=args.reference_albedo, n_pixels=args.pixels, progress=not args.quiet)
     save_emission(emission, out, report, setup=ds.attrs["setup"])
     print(json.dumps(report, indent=1))
     return 0
@@ -367,6 +367,7 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--aspect", type=float, default=None, help="screen width / height (with --photo)")
     c.add_argument("--meters-per-unit", type=float, default=None, help="screen width in metres / 2 pi (with --photo)")
     c.add_argument("--overwrite", action="store_true", help=over)
+    c.add_argument("--quiet", action="store_true", help="no progress bar")
     c.set_defaults(func=_calibrate)
     f = sub.add_parser("fit", help="reconstruct SVBRDF maps from a capture store (Sec. 7)")
     f.add_argument("store", help="capture store")

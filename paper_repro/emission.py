@@ -53,17 +53,25 @@ class MonitorEmission:
         return np.array([self.c_E, self.s_x, self.s_y, self.m_y])
 
     def gaussian(self, x0, d) -> G.Gaussian:
-        r""":math:`E_s(x; p) = \tilde N_E((x - x_0)/d)` as a Gaussian: mean :math:`x_0 + d m`,
-        covariance :math:`d^2 S` (Sec. 4.2). ``x0``: (..., 2), ``d``: (...)."""
-        x0, d = jnp.asarray(x0), jnp.asarray(d)
-        m = x0 + d[..., None] * jnp.array([0.0, self.m_y], dtype=x0.dtype)
-        S = G.diag2((d * self.s_x) ** 2, (d * self.s_y) ** 2)
-        return G.Gaussian(jnp.full(d.shape, self.c_E, dtype=d.dtype), m, S)
+        r""":math:`E_s(x; p)` as a Gaussian (:func:`emission_gaussian` of these parameters)."""
+        return emission_gaussian(self.as_array(), x0, d)
 
     def radiance(self, x, x0, d):
         r""":math:`\tilde N_E((x - x_0)/d)` evaluated directly at screen points ``x`` (Sec. 4.2)."""
         u = (jnp.asarray(x) - jnp.asarray(x0)) / jnp.asarray(d)[..., None]
         return self.c_E * jnp.exp(-0.5 * ((u[..., 0] / self.s_x) ** 2 + ((u[..., 1] - self.m_y) / self.s_y) ** 2))
+
+
+def emission_gaussian(params, x0, d) -> G.Gaussian:
+    r""":math:`E_s(x; p) = \tilde N_E((x - x_0)/d)` as a Gaussian: mean :math:`x_0 + d\,(0, m_y)`,
+    covariance :math:`d^2 \mathrm{diag}(s_x^2, s_y^2)`, peak :math:`c_E` (Sec. 4.2).
+    ``params`` = (c_E, s_x, s_y, m_y) (:meth:`MonitorEmission.as_array`; may be traced, so that the
+    monitor calibration differentiates through it), ``x0``: (..., 2), ``d``: (...)."""
+    x0, d = jnp.asarray(x0), jnp.asarray(d)
+    c_E, s_x, s_y, m_y = jnp.asarray(params, dtype=d.dtype)
+    m = x0 + d[..., None] * jnp.stack([jnp.zeros((), x0.dtype), m_y.astype(x0.dtype)])
+    S = G.diag2((d * s_x) ** 2, (d * s_y) ** 2)
+    return G.Gaussian(jnp.broadcast_to(c_E, d.shape), m, S)
 
 
 def binary_frames(h, n_frames: int = 256) -> np.ndarray:

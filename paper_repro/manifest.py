@@ -127,6 +127,10 @@ STANDS_IN_FOR = {
     "bluebook": "BLUEBOOK (Fig. 8): worn laminated book cover, laptop screen",
     "brushed": "failure case of Fig. 11: anisotropic brushed metal",
     "towel": "failure case of Fig. 11: towel with self-shadowing",
+    "satin": "material outside the model's family: satin paint/fabric, a weak wide GGX lobe (Schlick) over a two-coloured woven diffuse base",
+    "plastic": "material outside the model's family: moulded plastic, exact dielectric Fresnel (IOR 1.5, a_s = 0.04), GGX alpha 0.05-0.15, coloured diffuse",
+    "copper": "material outside the model's family: polished and hammered copper, conductor Fresnel (complex IOR per RGB), GGX alpha 0.02-0.06, no diffuse",
+    "layered": "material outside the model's family: lacquered wood, narrow and wide GGX lobes weighted 0.3/0.7, dielectric Fresnel, diffuse grain",
 }
 
 

@@ -36,7 +36,7 @@ from jaxtyping import Array, Complex, Float
 from . import blocks, diffuse, patterns, specular
 from . import gaussians as G
 from ._checks import require
-from .emission import MonitorEmission
+from .emission import MonitorEmission, emission_gaussian
 from .setup import Setup
 
 UNKNOWNS = ("a_d_r", "a_d_g", "a_d_b", "a_s_r", "a_s_g", "a_s_b", "log_sigma", "log_gamma_minus_1", "n_x", "n_y")
@@ -133,14 +133,20 @@ def precompute(
     frame = ScreenFrame(*(jnp.asarray(v, dtype=dt) for v in (setup.T, setup.t, setup.screen_normal, omega)))
     p, x0, d, omega_o = (jnp.asarray(v, dtype=dt) for v in (p, x0, d, omega_o))
     # in blocks of pixels: one compiled program whatever the number of points
-    we, K = blocks.map_blocks(lambda b: _geometry_terms(*b, frame, setup.aspect, emission), (p, x0, d))
+    params = jnp.asarray(emission.as_array(), dtype=dt)
+    we, K = blocks.map_blocks(lambda b: geometry_terms(*b, frame, setup.aspect, params), (p, x0, d))
     return Precomputed(PixelGeometry(p, omega_o, *jax.tree.map(jnp.asarray, (we, K))), frame)
 
 
-@partial(jax.jit, static_argnames=("aspect", "emission"))
-def _geometry_terms(p, x0, d, frame: ScreenFrame, aspect: float, emission: MonitorEmission):
+@partial(jax.jit, static_argnames=("aspect",))
+def geometry_terms(p, x0, d, frame: ScreenFrame, aspect: float, emission_params):
+    r"""The per-pixel terms of :func:`precompute` that the emission enters: the window times the
+    emission :math:`N_{WE}` (Sec. 4.2, 6) and the diffuse spectra :math:`K_c` (Eq. 11-12, App. B),
+    for points ``p`` (P, 3) with feet ``x0`` (P, 2) and distances ``d`` (P,). ``emission_params``:
+    (c_E, s_x, s_y, m_y), traced (one compiled program for every emission; the monitor
+    calibration differentiates through it)."""
     w = jax.tree.map(lambda v: jnp.asarray(v, dtype=d.dtype), patterns.window_gaussian(aspect))
-    we = G.product(w, emission.gaussian(x0, d))
+    we = G.product(w, emission_gaussian(emission_params, x0, d))
     dwe = G.product(diffuse.inverse_distance4(x0, d), G.expand(we))  # batch (P, 3)
     # Affine factor for each basis normal e_c: a_c = d/pi T[c, :], b_c = d/pi (t - p)_c  (Eq. 8)
     eye = jnp.eye(3, dtype=d.dtype)

@@ -41,6 +41,6 @@ def test_precompute_in_blocks_equals_one_call():
     pre = model.precompute(setup, pts, emission)
     x0, d = setup.foot(pts)
     frame = pre.frame
-    we, K = model._geometry_terms(*(jnp.asarray(v) for v in (pts, x0, d)), frame, setup.aspect, emission)
+    we, K = model.geometry_terms(*(jnp.asarray(v) for v in (pts, x0, d)), frame, setup.aspect, emission.as_array())
     np.testing.assert_allclose(np.asarray(pre.pixels.K), np.asarray(K), rtol=1e-12, atol=1e-14)
     assert pre.pixels.K.shape[0] == 1600 and lm.white_dc(pre).shape == (1600,)
