@@ -278,9 +278,8 @@ def _fit(args) -> int:
 def _evaluate(args) -> int:
     from . import evaluate
     from .results import open_result
-    from .store import open_capture
 
-    metrics = evaluate.evaluate(open_result(args.result), open_capture(args.truth), relight=not args.no_relight)
+    metrics = evaluate.evaluate(open_result(args.result), evaluate.load_truth(args.truth), relight=not args.no_relight)
     print(json.dumps(metrics, indent=1))
     return 0
 
@@ -380,9 +379,10 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--overwrite", action="store_true", help=over)
     f.add_argument("--quiet", action="store_true", help="no progress bars")
     f.set_defaults(func=_fit)
-    ev = sub.add_parser("evaluate", help="JSON accuracy metrics of a result against a simulated capture's ground truth")
+    ev = sub.add_parser("evaluate", help="JSON accuracy metrics of a result against a ground truth (a simulated capture, or your own maps)")
     ev.add_argument("result", help="result store (paper-repro fit)")
-    ev.add_argument("--truth", required=True, help="the simulated capture store the result was fitted from")
+    ev.add_argument("--truth", required=True, help="the simulated capture store the result was fitted from, or a folder of "
+                    "EXR truth maps (diffuse.exr, normal.exr, optional specular/sigma/gamma/region.exr: paper_repro.evaluate.TRUTH_FILES)")
     ev.add_argument("--no-relight", action="store_true", help="skip the relit-image PSNR")
     ev.set_defaults(func=_evaluate)
     x = sub.add_parser("export", help="write a result's maps as EXR textures")

@@ -19,6 +19,8 @@ truth: the error at the estimator's own minimum, which camera noise sets).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import xarray as xr
 
@@ -92,11 +94,11 @@ def check_pair(result: xr.Dataset, truth: xr.Dataset) -> None:
     """Raise :class:`~paper_repro.errors.UserError` unless ``result`` is a fit of the capture
     ``truth``: ground truth present, the same pixel grid, sample, seed and geometry."""
     if "normal" not in truth or "a_d" not in truth:
-        raise UserError("the truth store has no ground truth (not a simulated capture)")
+        raise UserError("the truth has no ground truth maps (not a simulated capture; see paper_repro.evaluate.TRUTH_FILES)")
     if result.sizes["y"] != truth.sizes["y"] or result.sizes["x"] != truth.sizes["x"]:
         raise UserError(f"result ({result.sizes['y']} x {result.sizes['x']} px) and truth ({truth.sizes['y']} x {truth.sizes['x']} px) "
                         "differ in resolution: score a result against the capture it was fitted from")
-    if not (np.allclose(result.x.values, truth.x.values) and np.allclose(result.y.values, truth.y.values)):
+    if "x" in truth.coords and not (np.allclose(result.x.values, truth.x.values) and np.allclose(result.y.values, truth.y.values)):
         raise UserError("result and truth cover different pixel grids: score a result against the capture it was fitted from")
     captured = result.attrs.get("capture", {})
     for key in ("sample", "seed"):
@@ -109,20 +111,88 @@ def check_pair(result: xr.Dataset, truth: xr.Dataset) -> None:
             raise UserError("the result was fitted from a capture of another geometry (setup) than the truth store's")
 
 
+TRUTH_FILES = {"a_d": "diffuse.exr", "normal": "normal.exr", "a_s": "specular.exr", "sigma": "sigma.exr", "gamma": "gamma.exr",
+               "region": "region.exr"}
+"""A user's own ground truth as a folder of linear EXR maps, named as ``paper-repro export`` names
+them (:func:`load_truth`): ``diffuse.exr`` (a_d, RGB) and ``normal.exr`` (unit normals, raw
+signed x, y, z in the sample frame, z up) are required; ``specular.exr`` (a_s, RGB, the albedo at
+normal incidence), ``sigma.exr`` (glossiness, needed with a_s), ``gamma.exr`` (kurtosis >= 1,
+default 1) and ``region.exr`` (integer region ids, for per-region metrics) are optional. Maps
+are at the result's resolution, row 0 at the sample's +y edge (docs/conventions.md)."""
+
+
+def load_truth(path) -> xr.Dataset:
+    """The ground truth at ``path``: a simulated capture store (with its relighting photos), or a
+    folder of EXR maps (:data:`TRUTH_FILES`). Raises :class:`~paper_repro.errors.UserError` naming
+    what is missing or wrong."""
+    from .capture_io import read_photo
+    from .store import open_capture, store_kind
+
+    path = Path(path)
+    if store_kind(path) is not None:
+        return open_capture(path)
+    if not path.is_dir():
+        raise UserError(f"no truth at {path}: give a simulated capture store or a folder of EXR maps (diffuse.exr, normal.exr, ...)")
+    maps = {}
+    for name, file in TRUTH_FILES.items():
+        f = path / file
+        if f.exists():
+            img = read_photo(f)
+            maps[name] = img if name in ("a_d", "a_s", "normal") else img[..., 0]
+        elif name in ("a_d", "normal"):
+            raise UserError(f"{path}: the truth needs {file} (see paper_repro.evaluate.TRUTH_FILES)")
+    shape = maps["a_d"].shape[:2]
+    for name, a in maps.items():
+        if a.shape[:2] != shape:
+            raise UserError(f"{path / TRUTH_FILES[name]}: {a.shape[1]} x {a.shape[0]} pixels, but diffuse.exr is {shape[1]} x {shape[0]}")
+        if not np.all(np.isfinite(a)):
+            raise UserError(f"{path / TRUTH_FILES[name]}: contains NaN or infinite values")
+    norm = np.linalg.norm(maps["normal"], axis=-1)
+    if np.any(np.abs(norm - 1) > 1e-2) or np.any(maps["normal"][..., 2] <= 0):
+        raise UserError(f"{path / 'normal.exr'}: needs unit normals with z > 0 (raw signed x, y, z; not encoded (n + 1) / 2)")
+    if "a_s" in maps and "sigma" not in maps:
+        raise UserError(f"{path}: specular.exr needs sigma.exr (the lobe's glossiness) beside it")
+    if "gamma" in maps and np.any(maps["gamma"] < 1):
+        raise UserError(f"{path / 'gamma.exr'}: kurtosis must be >= 1")
+    if "sigma" in maps and np.any(maps["sigma"] <= 0):
+        raise UserError(f"{path / 'sigma.exr'}: glossiness must be > 0")
+    dims = {"a_d": ("y", "x", "channel"), "a_s": ("y", "x", "channel"), "normal": ("y", "x", "component"), "sigma": ("y", "x"),
+            "gamma": ("y", "x"), "region": ("y", "x")}
+    ds = xr.Dataset({k: (dims[k], np.round(v).astype(np.int32) if k == "region" else v.astype(np.float32)) for k, v in maps.items()},
+                    attrs={"kind": "truth", "source": str(path)})
+    if "a_s" not in ds:
+        ds["a_s"] = (dims["a_s"], np.zeros(shape + (3,), np.float32))
+        ds["sigma"] = (dims["sigma"], np.ones(shape, np.float32))
+    return ds
+
+
 def evaluate(result: xr.Dataset, truth: xr.Dataset, relight: bool = True) -> dict:
-    """All metrics of a result against a simulated capture (see module doc), over the result's
-    valid pixels (:func:`paper_repro.results.valid_map`; ``invalid_pixels`` counts the others)."""
+    """All metrics of a result against a ground truth (see module doc; :func:`load_truth`), over
+    the result's valid pixels (:func:`paper_repro.results.valid_map`; ``invalid_pixels`` counts the
+    others). ``a_s_median_rel`` compares the result's specular albedo at normal incidence (the
+    capture's Fresnel factor divided out, Sec. 5.2) with the truth's, ``a_s_observed_median_rel``
+    the observed lobe strength at the capture geometry with it. With a ``region`` map, the map
+    metrics are also given per region (``regions``). The held-out and relit errors need the
+    capture (a simulated capture store as the truth)."""
     from .emission import MonitorEmission
     from .results import valid_map
 
     check_pair(result, truth)
     emission = MonitorEmission(**result.attrs["emission"])
     valid = valid_map(result)
-    out = map_metrics({k: result[k].values for k in ("a_d", "a_s", "sigma", "normal")}, truth, valid)
+    get = {k: result[k].values for k in ("a_d", "a_s", "sigma", "normal")}
+    out = map_metrics(get, truth, valid)
+    observed = map_metrics({**get, "a_s": result["a_s_observed"].values}, truth, valid)
+    if "a_s_median_rel" in observed:
+        out["a_s_observed_median_rel"] = observed["a_s_median_rel"]
     out["invalid_pixels"] = int((~valid).sum())
-    out["held_out_median_rel"] = held_out_error(result.theta.values, truth, emission)
-    if relight:
-        out["relight_psnr_db"] = relight_psnr(result, truth, emission)
+    if "region" in truth:
+        ids = truth.region.values
+        out["regions"] = {str(int(r)): map_metrics(get, truth, valid & (ids == r)) for r in np.unique(ids[valid])}
+    if "spectrum" in truth:
+        out["held_out_median_rel"] = held_out_error(result.theta.values, truth, emission)
+        if relight and "relight" in truth:
+            out["relight_psnr_db"] = relight_psnr(result, truth, emission)
     return out
 
 

@@ -1,0 +1,53 @@
+"""paper_repro.evaluate against a user's own ground truth: a folder of EXR maps (TRUTH_FILES)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from paper_repro import capture_io, cli, evaluate, store
+from paper_repro.emission import MonitorEmission
+
+
+@pytest.fixture(scope="module")
+def fitted(tmp_path_factory):
+    """A 16 x 16 simulated capture, its truth maps as a result store, and those maps as EXR files
+    (gamma 1 everywhere, two regions)."""
+    from paper_repro.simulate.capture import simulate
+
+    d = tmp_path_factory.mktemp("truth")
+    cap = simulate("mix", 16, progress=False, out=d / "cap.zarr")
+    store.write(evaluate.truth_result(cap, MonitorEmission(1 / 1.5)), d / "result.zarr")
+    maps = d / "maps"
+    maps.mkdir()
+    for var, file in evaluate.TRUTH_FILES.items():
+        if var == "gamma":
+            capture_io.write_exr(maps / file, np.ones((16, 16)))
+        elif var == "region":
+            capture_io.write_exr(maps / file, (np.arange(16)[None, :] >= 8).repeat(16, 0).astype(np.float32))
+        else:
+            capture_io.write_exr(maps / file, cap[var].values)
+    return d
+
+
+def test_user_truth_folder_scores_like_the_simulated_truth(fitted, capsys):
+    assert cli.main(["evaluate", str(fitted / "result.zarr"), "--truth", str(fitted / "maps")]) == 0
+    m = json.loads(capsys.readouterr().out)
+    assert m["normal_median_deg"] < 0.01 and m["a_d_median_rel"] < 1e-6 and m["a_s_median_rel"] < 1e-6
+    assert m["a_s_observed_median_rel"] > 0.01  # the observed strength carries the capture's Fresnel factor
+    assert sorted(m["regions"]) == ["0", "1"] and m["regions"]["1"]["a_d_median_rel"] < 1e-6
+    assert "held_out_median_rel" not in m  # no capture, no held-out spectra
+
+
+def test_user_truth_folder_errors_name_the_file(fitted, tmp_path, capsys):
+    import shutil
+
+    bad = tmp_path / "maps"
+    shutil.copytree(fitted / "maps", bad)
+    (bad / "normal.exr").unlink()
+    assert cli.main(["evaluate", str(fitted / "result.zarr"), "--truth", str(bad)]) == 2
+    assert "needs normal.exr" in capsys.readouterr().err
+    n = store.open_capture(fitted / "cap.zarr").normal.values
+    capture_io.write_exr(bad / "normal.exr", (n + 1) / 2)  # an encoded normal map
+    assert cli.main(["evaluate", str(fitted / "result.zarr"), "--truth", str(bad)]) == 2
+    assert "not encoded (n + 1) / 2" in capsys.readouterr().err
