@@ -25,6 +25,7 @@ import re
 import shutil
 import time
 import uuid
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -162,6 +163,51 @@ def remove_stale_temporaries(path) -> list[Path]:
     return removed
 
 
+LONG_NAMES = {
+    "photos": ("1", "linear camera value of each photo (1 = saturation)"),
+    "spectrum": ("1", "measured spectrum Z of Sec. 4.3 in camera units (part 0 real, 1 imaginary)"),
+    "clipped": (None, "measurement combines a clipped photo"),
+    "calibration": ("1", "geometric calibration photo of App. A"),
+    "a_d": ("1", "diffuse albedo"),
+    "a_s": ("1", "specular albedo at normal incidence"),
+    "a_s_observed": ("1", "specular lobe strength at the capture geometry"),
+    "sigma": ("1", "glossiness: standard deviation of the half-vector lobe in tangent units"),
+    "gamma": ("1", "kurtosis of the two-lobe mixture"),
+    "normal": ("1", "unit surface normal in the sample frame, z up"),
+    "aniso": ("1", "anisotropy of the lobe (ratio of its widths)"),
+    "phi": ("rad", "direction of the anisotropy"),
+    "relight": ("1", "linear camera value of the relighting photos"),
+    "theta": (None, "unknowns of the fit (attrs unknowns)"),
+    "valid": (None, "the data support the maps (most measurements unclipped)"),
+}
+"""CF-style ``(units, long_name)`` of the store variables (units as UDUNITS strings; None for
+flags and raw vectors); lengths (``height``, ``x``, ``y``) get the setup's metres per unit."""
+
+
+def describe(ds: xr.Dataset) -> xr.Dataset:
+    """``ds`` with CF-style ``units`` and ``long_name`` on its known variables and coordinates
+    (:data:`LONG_NAMES`; world lengths in screen units, whose UDUNITS string is the setup's
+    ``"<meters_per_unit> m"``), and the colour channel's names as ``flag_meanings``. Existing
+    ``long_name`` attributes are kept."""
+    ds = ds.copy()
+    setup = ds.attrs.get("setup") or {}
+    length = f"{float(setup.get('meters_per_unit', 1.0)):.6g} m"
+    table = {**LONG_NAMES, "height": (length, "height above the sample plane"),
+             "x": (length, "position on the sample plane (screen units: half-width pi)"),
+             "y": (length, "position on the sample plane (screen units: half-width pi); row 0 at +y"),
+             "freq_x": (f"rad/({length})", "frequency along the screen's x"),
+             "freq_y": (f"rad/({length})", "frequency along the screen's y")}
+    for name, (units, long_name) in table.items():
+        if name in ds.variables:
+            attrs = {"long_name": long_name, **ds[name].attrs}
+            if units is not None:
+                attrs["units"] = units
+            ds[name].attrs = attrs
+    if "channel" in ds.coords:
+        ds["channel"].attrs = {"long_name": "colour channel", "flag_values": [0, 1, 2], "flag_meanings": "R G B", **ds["channel"].attrs}
+    return ds
+
+
 COMPLETE_CHUNKS = "all_chunks_written"
 """Store attribute: every chunk of every array was written (:func:`atomic`), so one missing is damage."""
 
@@ -186,6 +232,9 @@ def atomic(path, overwrite: bool = False, kind: str | None = None):
         with zarr.config.set({"array.write_empty_chunks": True}):
             yield tmp
         zarr.open_group(tmp, mode="r+", zarr_format=3).attrs[COMPLETE_CHUNKS] = True
+        with warnings.catch_warnings():  # zarr 3 marks consolidated metadata as outside its specification
+            warnings.simplefilter("ignore", UserWarning)
+            zarr.consolidate_metadata(tmp, zarr_format=3)  # so that a plain xr.open_zarr reads it without warning
         if path.exists():
             old = path.with_name(f".{path.name}.old-{tag}")
             path.rename(old)
@@ -216,6 +265,7 @@ def write(ds: xr.Dataset, path, overwrite: bool = False) -> Path:
     """Write ``ds`` to the zarr v3 store ``path`` atomically (:func:`atomic`; an existing store is
     replaced only by one of the same ``attrs['kind']``)."""
     with atomic(path, overwrite, kind=ds.attrs.get("kind")) as tmp:
+        ds = describe(ds)
         ds.to_zarr(tmp, mode="w-", zarr_format=3, encoding=encoding(ds), consolidated=False)
     return Path(path)
 

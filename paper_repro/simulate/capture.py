@@ -181,6 +181,7 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
     import zarr
 
     with store.atomic(out, overwrite) as tmp:
+        ds = store.describe(ds)
         ds.to_zarr(tmp, mode="w-", zarr_format=3, encoding=store.encoding(ds), consolidated=False, compute=False)
         group = zarr.open_group(tmp, mode="r+", zarr_format=3)
 
