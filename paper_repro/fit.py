@@ -29,7 +29,7 @@ import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
-from . import blocks, fresnel, lm, model, priors, store, upsample
+from . import blocks, fresnel, lm, model, priors, store, uncertainty, upsample
 from .emission import MonitorEmission
 from .errors import UserError
 from .initial import InitialGuess, initial_theta
@@ -45,7 +45,7 @@ NEIGHBOURS = tuple((dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or d
 """Offsets of the 8 neighbours whose fits ``FitConfig.neighbour_restarts`` tries as starts."""
 
 FIT_MODULES = ("fit", "lm", "model", "priors", "upsample", "initial", "blocks", "fresnel", "gaussians", "diffuse", "specular",
-               "patterns", "emission", "setup", "store", "_checks", "results", "errors")
+               "patterns", "emission", "setup", "store", "_checks", "results", "errors", "uncertainty")
 """The modules of ``paper_repro`` that a fit runs: every one that importing this module imports,
 and :mod:`paper_repro.results`, which writes its store."""
 
@@ -87,6 +87,7 @@ class FitConfig:
     neighbour_restarts: bool = True  # per-pixel stage: the still flagged start from their neighbours' fits too
     neighbour_fraction: float | None = 0.0005  # ... and so do those that leave more of the data unexplained
     neighbour_passes: int = 2  # rounds of neighbour restarts (the second starts from the first's fits)
+    uncertainty: bool = True  # per-pixel uncertainty maps (paper_repro.uncertainty) in the result
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -334,6 +335,24 @@ def upsample_theta(lo: Measurements, theta_lo, hi: Measurements, cfg: FitConfig)
     return lm.project(jnp.asarray(out).reshape(W * W, -1))
 
 
+def pixel_uncertainty(m: Measurements, theta, emission: MonitorEmission, cfg: FitConfig, rows: int) -> dict:
+    """:func:`paper_repro.uncertainty.laplace` of the per-pixel stage's solution theta (N*N, 10)
+    on the measurements ``m`` (N x N), band by band of ``rows`` rows: the uncertainty maps (N*N, ...)."""
+    N = m.Z.shape[0]
+    parts = []
+    pri = lm.Priors.of(cfg.point_priors)
+    for y0 in range(0, N, rows):
+        ys = slice(y0, min(y0 + rows, N))
+        part = Measurements(m.Z[ys], m.mask[ys], m.points[ys], m.frequencies, m.setup)
+        pre = _pre(part, emission)
+        th = np.asarray(theta).reshape(N, N, -1)[ys].reshape(-1, theta.shape[-1])
+        n = np.asarray(model.unpack(jnp.asarray(th))[4])
+        cos_o = np.sum(n * m.setup.view_direction(part.points.reshape(-1, 3)), -1)[:, None]
+        factor = np.asarray(fresnel.cancel(np.ones((len(th), 3), np.float32), cos_o))
+        parts.append(uncertainty.laplace(th, _data(part, pre, cfg), pre, pri, factor))
+    return {k: np.concatenate([p[k] for p in parts]) for k in uncertainty.MAPS}
+
+
 VALID_FRACTION = 0.5
 """A pixel is marked invalid in the result (``valid`` False) when fewer than this fraction of its
 measurements are unclipped: its maps are not supported by the data."""
@@ -553,10 +572,18 @@ def _reconstruct(ds, full: Measurements, emission, cfg: FitConfig, out, overwrit
         theta_hi[y0 : y0 + rows] = th.reshape(-1, hi, theta_hi.shape[-1])
     timings["per_pixel"] = time.perf_counter() - t
     bar.update(1)
+    unc = {}
+    if cfg.uncertainty:
+        t = time.perf_counter()
+        bar.set_description("fit: per-pixel uncertainty")
+        unc = pixel_uncertainty(m_hi, theta_hi.reshape(hi * hi, -1), emission, cfg, rows)
+        timings["uncertainty"] = time.perf_counter() - t
 
     t = time.perf_counter()
     bar.set_description("fit: upsampling to the data resolution")
     theta_full = np.asarray(upsample_theta(m_hi, theta_hi.reshape(hi * hi, -1), full, cfg)) if N > hi else theta_hi.reshape(N * N, -1)
+    f = N // hi  # the uncertainty of a per-pixel fit repeated over the data pixels it covers
+    unc = {k: np.repeat(np.repeat(v.reshape((hi, hi) + v.shape[1:]), f, 0), f, 1).astype(np.float32) for k, v in unc.items()}
     timings["upsample_to_data"] = time.perf_counter() - t
     bar.update(1)
     bar.close()
@@ -565,7 +592,7 @@ def _reconstruct(ds, full: Measurements, emission, cfg: FitConfig, out, overwrit
     attrs = {"capture": {k: ds.attrs.get(k) for k in ("sample", "size", "seed", "generator") if k in ds.attrs},
              "setup": ds.attrs["setup"], "emission": dataclasses.asdict(emission), "settings": json.loads(json.dumps(cfg.as_dict(), default=str)), "code": code_fingerprint(),
              "stages": {"coupled": [list(s) for s in coupled], "per_pixel": [hi, hi_iters]}, "timings_s": timings}
-    res = results.result_dataset(maps(theta_full, full), ds.x.values, ds.y.values, attrs)
+    res = results.result_dataset({**maps(theta_full, full), **unc}, ds.x.values, ds.y.values, attrs)
     if out is not None:
         store.write(res, out, overwrite=overwrite)
     return res

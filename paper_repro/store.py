@@ -179,6 +179,11 @@ LONG_NAMES = {
     "relight": ("1", "linear camera value of the relighting photos"),
     "theta": (None, "unknowns of the fit (attrs unknowns)"),
     "valid": (None, "the data support the maps (most measurements unclipped)"),
+    "a_d_std": ("1", "standard deviation of a_d (Laplace approximation)"),
+    "a_s_std": ("1", "standard deviation of a_s (Laplace approximation)"),
+    "log_sigma_std": ("1", "standard deviation of log sigma (Laplace approximation)"),
+    "normal_std_deg": ("degree", "standard deviation of the normal's direction (Laplace approximation)"),
+    "a_d_a_s_corr": ("1", "correlation of a_d and a_s (Laplace approximation)"),
 }
 """CF-style ``(units, long_name)`` of the store variables (units as UDUNITS strings; None for
 flags and raw vectors); lengths (``height``, ``x``, ``y``) get the setup's metres per unit."""
