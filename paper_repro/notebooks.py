@@ -1,14 +1,16 @@
-"""Run the notebooks in order: each ``notebooks/NN_*.py`` (jupytext percent format, the
-reviewable source) is executed headless and saved with its text outputs (images are stripped:
-they live in the figures directory, and nbval ignores them).
+"""Run the notebooks in order: each ``notebooks/NN_*.py`` (the figure series, one per figure)
+and ``notebooks/mNN_*.py`` (the method series, stepping through the paper in reading order), in
+jupytext percent format (the reviewable source), is executed headless and saved with its text
+outputs (images are stripped: they live in the figures directory, and nbval ignores them).
 
 ``python -m paper_repro.notebooks [NAME ...]`` (``make figures``) runs all notebooks, or those
 whose file names contain one of the NAMEs, on the workspace of the environment
 (:mod:`paper_repro.pipeline`; 128 x 128 by default), writes their figures to ``figures/`` and the
 executed notebooks to ``figures/notebooks/``. With ``--reference`` (``make notebooks``) the
-executed notebooks become ``notebooks/NN_*.ipynb``, the outputs nbval compares in ``make test``,
-which runs them on the small workspace of :data:`NBVAL_ENV`. Figures a notebook made before
-(``NN_*.png``, ``.pdf``) are removed first, so nothing is left stale.
+executed notebooks become ``notebooks/NN_*.ipynb`` (and ``mNN_*.ipynb``), the outputs nbval
+compares in ``make test``, which runs them on the small workspace of :data:`NBVAL_ENV`. Figures a
+notebook made before (``NN_*.png``, ``.pdf``; ``mNN*`` for the method series) are removed first,
+so nothing is left stale.
 """
 
 from __future__ import annotations
@@ -28,8 +30,9 @@ the Makefile's ``NBVAL_ENV`` is the same under its directory, checked by ``tests
 
 
 def sources(names=()) -> list[Path]:
-    """Notebook sources ``notebooks/NN_*.py`` in run order, filtered by ``names``."""
-    all_ = sorted(p for p in NOTEBOOKS.glob("[0-9][0-9]_*.py"))
+    """Notebook sources in run order, filtered by ``names``: the figure series
+    ``notebooks/NN_*.py``, then the method series ``notebooks/mNN_*.py`` (each in its own order)."""
+    all_ = sorted(NOTEBOOKS.glob("[0-9][0-9]_*.py")) + sorted(NOTEBOOKS.glob("m[0-9][0-9]_*.py"))
     return [p for p in all_ if not names or any(n in p.name for n in names)]
 
 
@@ -65,7 +68,7 @@ def run(src: Path, out_dir: Path, timeout: int = 1800) -> Path:
 
     from .figures import figures_dir
 
-    prefix = src.name[:3]  # 'NN_'
+    prefix = src.name[:3]  # 'NN_', or 'mNN' for the method series
     for old in figures_dir().glob(f"{prefix}*"):
         if old.suffix in (".png", ".pdf"):
             old.unlink()

@@ -31,3 +31,18 @@ def test_stored_notebook_matches_its_source(src: Path):
 @pytest.mark.parametrize("src", SOURCES, ids=lambda p: p.name)
 def test_notebook_saves_its_figure(src: Path):
     assert f'figures.save(fig, "{src.name[:3]}' in src.read_text()
+
+
+METHOD = [p for p in SOURCES if p.name.startswith("m")]
+
+
+def test_method_series_follows_the_figure_series():
+    figure = [p for p in SOURCES if p.name[:2].isdigit()]
+    assert [p.name[:3] for p in METHOD] == [f"m{i:02d}" for i in range(1, len(METHOD) + 1)]
+    assert SOURCES == figure + METHOD
+
+
+@pytest.mark.parametrize("src", METHOD, ids=lambda p: p.name)
+def test_method_notebook_opens_with_what_you_will_learn(src: Path):
+    first = notebooks.build(src).cells[0]
+    assert first.cell_type == "markdown" and "## What you will learn" in first.source
