@@ -25,6 +25,7 @@ dependencies:
   - ipympl>=0.9.4
   - tifffile>=2024.1
   - dask>=2024.6
+  - distributed>=2024.6
   - jaxopt>=0.8
   - pytest>=8.0
   - hypothesis>=6.100
@@ -34,4 +35,5 @@ dependencies:
       - optimistix>=0.0.9
       - jaxtyping>=0.2.30
       - nbval>=0.11
+      - mitsuba>=3.5
       - -e .

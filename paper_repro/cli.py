@@ -16,7 +16,11 @@ Subcommands:
   ``--basic-restarts``: the per-pixel stage without its cost flag, flat-normal searches, lobe
   searches at 0.2 % unexplained and neighbour restarts);
   ``paper-repro evaluate RESULT --truth STORE`` its accuracy (JSON); ``paper-repro export RESULT
-  --out DIR`` its EXR textures.
+  --out DIR [--format exr|mitsuba|gltf]`` its textures, a Mitsuba 3 scene or a glTF material
+  (:mod:`paper_repro.export`); ``paper-repro relight RESULT --disk CX CY R [--camera X Y Z] --out
+  IMG.exr [--compare PHOTO.exr]`` a rendering under a disk light from any camera
+  (:mod:`paper_repro.render`), with its PSNR against a photo; ``fit --scheduler tcp://HOST:PORT``
+  runs the per-pixel stage on a dask.distributed cluster.
 * ``paper-repro data verify``: the stores listed in ``data_manifest.yaml`` against its statistics.
 * ``paper-repro bench``: the benchmarks of :mod:`paper_repro.bench`.
 
@@ -43,12 +47,19 @@ import numpy as np
 from .errors import UserError
 
 STORE_KINDS = ("capture", "result")
-FILE_KINDS = {"monitor": "a monitor calibration (paper-repro calibrate)", "geometry": "a geometry YAML (calibrate --photo)"}
+FILE_KINDS = {"monitor": "a monitor calibration (paper-repro calibrate)", "geometry": "a geometry YAML (calibrate --photo)",
+              "rendering": "a rendering (paper-repro relight)"}
+RENDERING_TAG = ("paperReproKind", "rendering")
+"""The EXR header attribute that marks a rendering of ``paper-repro relight`` (what --overwrite may replace)."""
 
 
 def _file_kind(path: Path) -> str | None:
-    """``"monitor"`` or ``"geometry"`` for a file this tool wrote, else None."""
+    """``"monitor"``, ``"geometry"`` or ``"rendering"`` for a file this tool wrote, else None."""
     try:
+        if path.suffix.lower() == ".exr":
+            import OpenEXR
+
+            return "rendering" if OpenEXR.File(str(path), header_only=True).header().get(RENDERING_TAG[0]) == RENDERING_TAG[1] else None
         text = path.read_text()
         if path.suffix.lower() == ".json":
             return "monitor" if json.loads(text).get("kind") == "monitor_calibration" else None
@@ -268,11 +279,31 @@ def _fit(args) -> int:
     if args.basic_restarts:
         cfg = dataclasses.replace(cfg, lobe_fraction=None, refit_cost=None, flat_restarts=False, neighbour_restarts=False)
     stage_plan(ds.sizes["y"], cfg)
-    res = reconstruct(ds, emission, cfg, out=out, overwrite=args.overwrite, progress=not args.quiet)
+    client = None if args.scheduler is None else _connect(args.scheduler)
+    try:
+        res = reconstruct(ds, emission, cfg, out=out, overwrite=args.overwrite, progress=not args.quiet, client=client)
+    finally:
+        if client is not None:
+            client.close()
     invalid = int((~valid_map(res)).sum())
     note = f"; {invalid} pixel(s) invalid (most measurements clipped; 'valid' in the result)" if invalid else ""
     print(f"wrote {out} ({res.attrs['timings_s']['total']:.1f} s){note}")
     return 0
+
+
+def _connect(address: str):
+    """A dask.distributed Client of the scheduler at ``address`` (``tcp://HOST:PORT``)."""
+    try:
+        from distributed import Client
+    except ImportError:  # pragma: no cover - distributed is a dependency
+        raise UserError("--scheduler needs the 'distributed' package (pip install distributed)") from None
+    if "://" not in address or not address.split("://", 1)[1]:
+        raise UserError(f"--scheduler {address!r} is no scheduler address; give one like tcp://HOST:8786 (what `dask scheduler` prints)")
+    try:
+        return Client(address, timeout="20s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise UserError(f"cannot connect to the dask scheduler at {address} ({exc}); start one (`dask scheduler`, and "
+                        "`dask worker ADDRESS` on each machine) or leave --scheduler out to fit with local threads") from None
 
 
 def _evaluate(args) -> int:
@@ -285,11 +316,114 @@ def _evaluate(args) -> int:
 
 
 def _export(args) -> int:
-    from .results import export_textures, open_result
+    from .export import gltf, mitsuba
+    from .export.textures import export_textures
+    from .results import open_result
 
     out = output(args.out, "textures", args.overwrite, inputs=(args.result,))
-    paths = export_textures(open_result(args.result), out, overwrite=args.overwrite)
-    print("wrote " + ", ".join(p.name for p in paths) + f" to {out}")
+    mitsuba_only = {"--fresnel": args.fresnel, "--camera": args.camera, "--disk": args.disk, "--black-level": args.black_level,
+                    "--emission": args.emission, "--width": args.width, "--spp": args.spp}
+    given = [k for k, v in mitsuba_only.items() if v is not None] + (["--rectified"] if args.rectified else [])
+    if args.format != "mitsuba" and given:
+        raise UserError(f"{', '.join(given)} only apply to --format mitsuba")
+    res = open_result(args.result)
+    if args.format == "exr":
+        paths = export_textures(res, out, overwrite=args.overwrite)
+        print("wrote " + ", ".join(p.name for p in paths) + f" to {out}")
+        return 0
+    if args.format == "gltf":
+        path = gltf.write_gltf(res, out, overwrite=args.overwrite)
+        problems = gltf.validate(path)
+        if problems:  # a bug, not the user's
+            raise RuntimeError("the written glTF fails validation: " + "; ".join(problems))
+        print(f"wrote {path} (quad and material; textures in {out / 'textures'})")
+        return 0
+    _positive("--width", args.width)
+    _positive("--spp", args.spp)
+    if args.black_level is not None and args.disk is None:
+        raise UserError("--black-level is the glow around a --disk; without --disk the whole screen is white")
+    try:
+        path = mitsuba.write_scene(res, out, fresnel=args.fresnel or "dielectric", view=_camera(args.camera), light=_disk(args.disk),
+                                   black_level=args.black_level or 0.0, emission=args.emission or "profile",
+                                   camera="rectified" if args.rectified else "perspective", width=args.width, spp=args.spp or 64,
+                                   overwrite=args.overwrite)
+    except ValueError as exc:  # the light or the camera: the arguments'
+        raise UserError(str(exc)) from None
+    print(f"wrote {path} (render: mitsuba {path}, variant scalar_rgb)")
+    return 0
+
+
+def _camera(xyz):
+    """None, or a camera position (3,) above the sample plane (a UserError otherwise)."""
+    if xyz is None:
+        return None
+    E = np.asarray(xyz, np.float64)
+    if not (np.all(np.isfinite(E)) and E[2] > 0):
+        raise UserError(f"--camera {' '.join(map(str, xyz))}: the camera must be above the sample plane (Z > 0, world units)")
+    return E
+
+
+def _disk(cxr):
+    from .render import Disk
+
+    if cxr is None:
+        return None
+    if not (np.all(np.isfinite(cxr)) and cxr[2] > 0):
+        raise UserError(f"--disk {' '.join(map(str, cxr))}: needs a finite centre and a radius R > 0 (screen units)")
+    return Disk(*map(float, cxr))
+
+
+RELIGHT_FRESNEL = {"schlick": True, "none": False, "capture": "capture"}
+"""``relight --fresnel`` -> :func:`paper_repro.render.render_maps`'s ``fresnel``: Schlick's factor
+restored at the new geometry; none (the normal-incidence a_s as is); the capture's factor frozen."""
+
+
+def _relight(args) -> int:
+    from . import render
+    from .capture_io import read_photo
+    from .emission import MonitorEmission
+    from .export.textures import write_exr
+    from .fit import sample_points, setup_of
+    from .results import open_result, valid_map
+
+    if not (0 <= args.black_level < 1) or args.ambient < 0:
+        raise UserError("--black-level must be in [0, 1) and --ambient >= 0")
+    if Path(args.out).suffix.lower() != ".exr":
+        raise UserError(f"--out {args.out}: relight writes an OpenEXR image; name it IMG.exr")
+    inputs = (args.result,) + ((args.compare,) if args.compare else ())
+    out = output(args.out, "rendering", args.overwrite, inputs=inputs)
+    res = open_result(args.result)
+    N = res.sizes["y"]
+    photo = None
+    if args.compare is not None:
+        if not Path(args.compare).is_file():
+            raise UserError(f"--compare {args.compare}: no such photo")
+        photo = read_photo(args.compare)
+        if photo.shape[:2] != (N, N):
+            raise UserError(f"--compare {args.compare}: {photo.shape[1]} x {photo.shape[0]} px, the result is {N} x {N}: "
+                            "give a rectified photo of the sample at the result's resolution")
+    disk, E = _disk(args.disk), _camera(args.camera)
+    emission = MonitorEmission(**res.attrs["emission"])
+    setup = setup_of(res)
+    pts = sample_points(res)
+    maps = {k: res[k].values for k in render.MAP_NAMES}
+    kw = dict(emission=emission, view=E, fresnel=RELIGHT_FRESNEL[args.fresnel], lobe=args.lobe)
+    try:
+        img = render.render_maps(maps, pts, setup, disk, **kw)
+        if args.black_level > 0:
+            img = (1 - args.black_level) * img + args.black_level * render.render_maps(maps, pts, setup, np.ones((9, 16)), **kw)
+    except ValueError as exc:  # a camera or screen the sample cannot see
+        raise UserError(f"cannot render this view: {exc}") from None
+    img = img + args.ambient * emission.c_E * (maps["a_d"] + 0.05 * maps["a_s"])
+    camera = setup.E if E is None else E
+    write_exr(out, img, {RENDERING_TAG[0]: RENDERING_TAG[1], "comments": f"paper-repro relight: disk {tuple(args.disk)}, camera "
+                         f"{tuple(np.round(camera, 6))}, fresnel {args.fresnel}, lobe {args.lobe}; radiance in the fit's units"})
+    note = ""
+    if photo is not None:
+        valid = valid_map(res)
+        note = f"; PSNR against {args.compare}: {render.psnr(img, photo, mask=valid):.2f} dB" + (
+            f" over the {int(valid.sum())} valid pixels" if not valid.all() else "")
+    print(f"wrote {out} ({N} x {N}, camera at {', '.join(f'{v:.4g}' for v in camera)}){note}")
     return 0
 
 
@@ -376,6 +510,8 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--basic-restarts", action="store_true",
                    help="restart only the pixels with unexplained data or a_d > 1, around their start (faster, less accurate; figures/README.md)")
     f.add_argument("--force-monitor", action="store_true", help="use a monitor calibration made on another (or an unrecorded) screen")
+    f.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                   help="run the per-pixel stage on the dask.distributed cluster of this scheduler (default: local threads)")
     f.add_argument("--overwrite", action="store_true", help=over)
     f.add_argument("--quiet", action="store_true", help="no progress bars")
     f.set_defaults(func=_fit)
@@ -385,11 +521,42 @@ def _parser() -> argparse.ArgumentParser:
                     "EXR truth maps (diffuse.exr, normal.exr, optional specular/sigma/gamma/region.exr: paper_repro.evaluate.TRUTH_FILES)")
     ev.add_argument("--no-relight", action="store_true", help="skip the relit-image PSNR")
     ev.set_defaults(func=_evaluate)
-    x = sub.add_parser("export", help="write a result's maps as EXR textures")
+    x = sub.add_parser("export", help="write a result's maps as EXR textures, a Mitsuba 3 scene or a glTF 2.0 material")
     x.add_argument("result", help="result store (paper-repro fit)")
     x.add_argument("--out", required=True, help="output folder")
-    x.add_argument("--overwrite", action="store_true", help="replace textures already in --out")
+    x.add_argument("--format", choices=("exr", "mitsuba", "gltf"), default="exr",
+                   help="exr: linear EXR textures (default); mitsuba: scene.xml and textures/; gltf: sample.gltf, sample.bin and PNGs")
+    x.add_argument("--fresnel", choices=("dielectric", "none", "capture"), default=None,
+                   help="mitsuba: the lobes' Fresnel: exact dielectric F0 = 0.06 relative to the capture's (default), none, or the capture's frozen")
+    x.add_argument("--camera", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
+                   help="mitsuba: camera position in world units (default: the capture's camera)")
+    x.add_argument("--disk", type=float, nargs=3, default=None, metavar=("CX", "CY", "R"),
+                   help="mitsuba: light the sample by a white disk on the screen (screen units) instead of the whole screen white")
+    x.add_argument("--black-level", type=float, default=None, help="mitsuba, with --disk: the rest of the screen glows at this fraction of white (default 0)")
+    x.add_argument("--emission", choices=("profile", "flat"), default=None,
+                   help="mitsuba: the monitor's angular profile baked as seen from the sample's centre (default) or a uniform screen")
+    x.add_argument("--rectified", action="store_true",
+                   help="mitsuba: image plane parallel to the sample, the image exactly the sample square (as the photos); default: looking at it")
+    x.add_argument("--width", type=int, default=None, help="mitsuba: image width in pixels (default: the result's resolution)")
+    x.add_argument("--spp", type=int, default=None, help="mitsuba: samples per pixel (default 64)")
+    x.add_argument("--overwrite", action="store_true", help="replace files of the same export already in --out")
     x.set_defaults(func=_export)
+    r = sub.add_parser("relight", help="render a result under a disk light on its screen from any camera, and its PSNR against a photo")
+    r.add_argument("result", help="result store (paper-repro fit)")
+    r.add_argument("--disk", type=float, nargs=3, required=True, metavar=("CX", "CY", "R"),
+                   help="white disk on the capture screen: centre and radius in screen units (the screen is [-pi, pi] x [-pi/a, pi/a])")
+    r.add_argument("--camera", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
+                   help="camera position in world units, Z > 0 (default: the capture's camera)")
+    r.add_argument("--fresnel", choices=tuple(RELIGHT_FRESNEL), default="schlick",
+                   help="schlick: Fresnel restored at the new geometry (default); none: the normal-incidence a_s as is; "
+                   "capture: the capture's factor frozen (Fig. 10's 'without Fresnel')")
+    r.add_argument("--lobe", choices=("blinn", "gaussian"), default="blinn", help="the two lobes as Blinn lobes (the paper's, default) or App. C's Gaussians")
+    r.add_argument("--black-level", type=float, default=0.0, help="the rest of the screen glows at this fraction of white (default 0; the simulator's 0.002)")
+    r.add_argument("--ambient", type=float, default=0.0, help="room light reaching the sample, relative to white (default 0; the simulator's 0.002)")
+    r.add_argument("--out", required=True, help="output rendering, linear EXR (the sample square, row 0 = +y)")
+    r.add_argument("--compare", default=None, help="a rectified linear photo (EXR / 16-bit TIFF) of the same view and light: print the PSNR")
+    r.add_argument("--overwrite", action="store_true", help="replace a rendering an earlier relight wrote at --out")
+    r.set_defaults(func=_relight)
     sub.add_parser("bench", help="run the benchmarks (paper-repro bench --help lists their options)", add_help=False)
     return ap
 

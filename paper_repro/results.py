@@ -1,5 +1,6 @@
-"""Result stores: the recovered SVBRDF maps as an xarray Dataset in a zarr v3 store, and their
-export as linear EXR textures (paper Sec. 7, Fig. 7).
+"""Result stores: the recovered SVBRDF maps as an xarray Dataset in a zarr v3 store (paper
+Sec. 7, Fig. 7); their export as textures, a Mitsuba scene or a glTF material is
+:mod:`paper_repro.export` (``export_textures`` and ``TEXTURES`` are re-exported here).
 
 Schema (``attrs['kind'] == 'result'``): ``a_d``, ``a_s`` (y, x, channel) diffuse and specular
 albedo (``a_s`` at normal incidence: the capture's Fresnel factor cancelled, Sec. 5.2;
@@ -14,11 +15,10 @@ the capture's geometry, stage timings, ``schema_version``.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import xarray as xr
 
+from .export.textures import TEXTURES, export_textures  # noqa: F401  (the textures: paper_repro.export)
 from .store import SCHEMA_VERSION, StoreError, header_problems, open_validated
 
 RESULT_VARIABLES = {
@@ -43,8 +43,6 @@ UNITS = {
     "theta": "raw unknowns (paper_repro.model.UNKNOWNS)",
     "valid": "1 where most measurements were unclipped, else 0",
 }
-TEXTURES = {"diffuse": "a_d", "specular": "a_s", "glossiness": "sigma", "kurtosis": "gamma", "normal": "normal", "valid": "valid"}
-"""EXR file stem -> variable (export_textures)."""
 
 
 def result_dataset(maps: dict, x, y, attrs: dict) -> xr.Dataset:
@@ -92,20 +90,3 @@ def open_result(path) -> xr.Dataset:
 def valid_map(ds: xr.Dataset) -> np.ndarray:
     """(y, x) bool: the pixels whose maps the data support (all, for a store without ``valid``)."""
     return ds.valid.values.astype(bool) if "valid" in ds else np.ones((ds.sizes["y"], ds.sizes["x"]), bool)
-
-
-def export_textures(ds: xr.Dataset, out_dir, overwrite: bool = False) -> list[Path]:
-    """Linear float EXR textures: diffuse and specular albedo (RGB), glossiness and kurtosis (Y),
-    normal map (RGB = x, y, z of the unit normal), and ``valid`` (Y, 1 where the data support the
-    maps, 0 where most measurements were clipped). Existing files are kept unless ``overwrite``."""
-    from .capture_io import write_exr
-
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    paths = [out_dir / f"{stem}.exr" for stem in TEXTURES]
-    clash = [p.name for p in paths if p.exists()]
-    if clash and not overwrite:
-        raise StoreError(f"{out_dir} already holds {', '.join(clash)}; pass overwrite=True (--overwrite) to replace them")
-    for p, var in zip(paths, TEXTURES.values()):
-        write_exr(p, valid_map(ds) if var == "valid" else ds[var].values)
-    return paths
