@@ -67,9 +67,7 @@ def _file_kind(path: Path) -> str | None:
 
         doc = yaml.safe_load(text)
         return "geometry" if isinstance(doc, dict) and isinstance(doc.get("setup"), dict) else None
-    except (OSError, UnicodeDecodeError, ValueError, AttributeError):
-        return None
-    except Exception:  # noqa: BLE001 - a YAML parser error: not ours
+    except Exception:  # noqa: BLE001 - unreadable or unparsable (JSON, YAML): not a file of ours
         return None
 
 
@@ -79,20 +77,21 @@ def _inside(a: Path, b: Path) -> bool:
 
 def output(out, kind: str, overwrite: bool, inputs=()) -> Path:
     """Check the output ``out`` of a command before any work: it is none of the command's
-    ``inputs`` (nor inside one, nor holding one); an existing ``out`` is replaced only with
-    ``overwrite`` and only if it is what this tool writes there (a store or file of ``kind``, a
-    folder for the folder kinds ``patterns``, ``photos`` and ``textures``, whose own files the
-    command checks); its folder exists (made if missing) and is writable. Raises :class:`UserError`."""
+    ``inputs``, nor inside one, nor (for a store, which replacing deletes) holding one; an
+    existing ``out`` is replaced only with ``overwrite`` and only if it is what this tool writes
+    there (a store or file of ``kind``, a folder for the folder kinds ``patterns``, ``photos`` and
+    ``textures``, whose own files the command checks); its folder exists (made if missing) and is
+    writable. Raises :class:`UserError`."""
     from .store import check_replaceable
 
     out = Path(out)
     target = out.resolve()
+    folder_kinds = ("patterns", "photos", "textures")
     for inp in inputs:
         src = Path(inp).resolve()
-        if _inside(target, src) or _inside(src, target):
+        if _inside(target, src) or (kind not in folder_kinds and _inside(src, target)):
             raise UserError(f"--out {out} is or holds an input of this command ({inp}); write to another path")
     if out.exists() or out.is_symlink():
-        folder_kinds = ("patterns", "photos", "textures")
         if kind in STORE_KINDS:
             if not overwrite:
                 raise UserError(f"{out} exists; pass --overwrite to replace it")

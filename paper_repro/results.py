@@ -8,7 +8,9 @@ albedo (``a_s`` at normal incidence: the capture's Fresnel factor cancelled, Sec
 (y, x, component) unit normals in the sample frame, ``theta`` (y, x, unknown) the raw
 unknowns of :data:`paper_repro.model.UNKNOWNS`, and ``valid`` (y, x), False where most of a
 pixel's measurements were clipped (:data:`paper_repro.fit.VALID_FRACTION`): its maps there are
-placeholders, not measurements (a store without ``valid`` counts every pixel valid). Attributes: the fit settings, the fitting
+placeholders, not measurements (a store without ``valid`` counts every pixel valid); and the
+per-pixel uncertainty of :mod:`paper_repro.uncertainty` (optional): ``a_d_std``, ``a_s_std``
+(y, x, channel), ``log_sigma_std``, ``normal_std_deg`` (y, x), ``a_d_a_s_corr`` (y, x, channel). Attributes: the fit settings, the fitting
 code's fingerprint (``code``, :func:`paper_repro.fit.code_fingerprint`), the monitor emission,
 the capture's geometry, stage timings, ``schema_version``.
 """
@@ -30,8 +32,13 @@ RESULT_VARIABLES = {
     "normal": ("y", "x", "component"),
     "theta": ("y", "x", "unknown"),
     "valid": ("y", "x"),
+    "a_d_std": ("y", "x", "channel"),
+    "a_s_std": ("y", "x", "channel"),
+    "log_sigma_std": ("y", "x"),
+    "normal_std_deg": ("y", "x"),
+    "a_d_a_s_corr": ("y", "x", "channel"),
 }
-OPTIONAL = ("valid",)
+OPTIONAL = ("valid", "a_d_std", "a_s_std", "log_sigma_std", "normal_std_deg", "a_d_a_s_corr")
 REQUIRED_ATTRS = ("emission", "setup")
 UNITS = {
     "a_d": "albedo relative to the calibration sheet",
@@ -42,6 +49,11 @@ UNITS = {
     "normal": "unit normal, sample frame (z up)",
     "theta": "raw unknowns (paper_repro.model.UNKNOWNS)",
     "valid": "1 where most measurements were unclipped, else 0",
+    "a_d_std": "standard deviation of a_d (Laplace approximation, paper_repro.uncertainty)",
+    "a_s_std": "standard deviation of a_s (Laplace approximation)",
+    "log_sigma_std": "standard deviation of log sigma (Laplace approximation)",
+    "normal_std_deg": "standard deviation of the normal's direction, degrees (Laplace approximation)",
+    "a_d_a_s_corr": "correlation of a_d and a_s per channel (Laplace approximation)",
 }
 
 
@@ -49,7 +61,7 @@ def result_dataset(maps: dict, x, y, attrs: dict) -> xr.Dataset:
     """Build a result Dataset from maps (see module doc) and pixel coordinates."""
     from .model import UNKNOWNS
 
-    ds = xr.Dataset({k: (dims, np.asarray(maps[k], bool if k == "valid" else np.float32), {"units": UNITS[k]})
+    ds = xr.Dataset({k: (dims, np.asarray(maps[k], bool if k == "valid" else np.float32), {"long_name": UNITS[k]})
                      for k, dims in RESULT_VARIABLES.items() if k in maps},
                     coords={"x": np.asarray(x, np.float32), "y": np.asarray(y, np.float32), "channel": np.arange(3),
                             "component": np.arange(3), "unknown": np.arange(len(UNKNOWNS))},
