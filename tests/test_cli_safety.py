@@ -415,9 +415,9 @@ def test_ctrl_c_stops_a_fit_with_one_line_and_it_resumes(work, tmp_path):
     out = tmp_path / "r.zarr"
     cmd = [sys.executable, "-m", "paper_repro", "fit", str(work / "cap.zarr"), "--monitor", str(work / "monitor.json"), "--out", str(out), *FIT]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    lock = tmp_path / "r.zarr.partial" / "lock"
+    key = tmp_path / "r.zarr.partial" / "key"  # written once the work directory is set up (after its lock)
     for _ in range(600):
-        if lock.exists() or proc.poll() is not None:
+        if key.exists() or proc.poll() is not None:
             break
         time.sleep(0.1)
     assert proc.poll() is None, proc.communicate()
