@@ -311,3 +311,17 @@ def test_per_pixel_stage_on_a_dask_cluster(work, tmp_path, capsys):
         assert results.open_result(tmp_path / "r.zarr").sizes["y"] == N
     refused(capsys, "fit", work / "cap.zarr", "--monitor", mon, "--out", tmp_path / "r2.zarr", "--scheduler", "localhost", match="scheduler")
     shutil.rmtree(tmp_path / "r.zarr")
+
+
+def test_uncertainty_maps_are_exported_where_the_result_holds_them(res, tmp_path):
+    from paper_repro.capture_io import read_photo
+    from paper_repro.export import textures
+
+    rng = np.random.default_rng(3)
+    like = lambda k: res.a_d if k in ("a_d_std", "a_s_std", "a_d_a_s_corr") else res.sigma  # per channel or per pixel
+    with_unc = res.assign({k: (like(k).dims, rng.uniform(0, 1, like(k).shape).astype(np.float32)) for k in textures.UNCERTAINTY_TEXTURES})
+    paths = textures.export_textures(with_unc, tmp_path / "tex")
+    assert {p.stem for p in paths} == set(textures.TEXTURES) | set(textures.UNCERTAINTY_TEXTURES)
+    np.testing.assert_allclose(read_photo(tmp_path / "tex" / "a_d_std.exr"), with_unc.a_d_std.values, rtol=1e-6)
+    np.testing.assert_allclose(read_photo(tmp_path / "tex" / "normal_std_deg.exr")[..., 0], with_unc.normal_std_deg.values, rtol=1e-6)
+    assert {p.stem for p in textures.export_textures(res, tmp_path / "plain")} == set(textures.TEXTURES)

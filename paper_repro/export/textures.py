@@ -20,6 +20,9 @@ docs/conventions.md):
   (along a row, towards higher columns), bitangent = +y (up the image, towards row 0): the
   OpenGL convention ("Y+", green up). For DirectX's ("Y-") use :math:`1 - G`;
 * ``valid.exr`` (Y): 1 where the data support the maps, 0 where most measurements were clipped.
+* where the result holds them, its uncertainty maps (:data:`UNCERTAINTY_TEXTURES`,
+  :mod:`paper_repro.uncertainty`): ``a_d_std.exr``, ``a_s_std.exr``, ``a_d_a_s_corr.exr`` (RGB),
+  ``log_sigma_std.exr``, ``normal_std_deg.exr`` (Y).
 
 Every file's header carries ``chromaticities`` (Rec. 709 / sRGB primaries, D65 white point) on
 the colour maps, and on all of them the sample's physical size: ``sampleSizeMeters`` (the side of
@@ -63,6 +66,15 @@ TEXTURES = {
     "valid": "1 where most measurements were unclipped, else 0",
 }
 """EXR file stem -> what it holds (:func:`export_textures`)."""
+
+UNCERTAINTY_TEXTURES = {
+    "a_d_std": "standard deviation of a_d per channel (Laplace approximation, paper_repro.uncertainty)",
+    "a_s_std": "standard deviation of a_s per channel (Laplace approximation)",
+    "log_sigma_std": "standard deviation of log sigma (Laplace approximation)",
+    "normal_std_deg": "standard deviation of the normal's direction in degrees (Laplace approximation)",
+    "a_d_a_s_corr": "correlation of a_d and a_s per channel (Laplace approximation)",
+}
+"""The result's uncertainty maps, written as they are where the result holds them."""
 
 COLOUR_TEXTURES = ("diffuse", "specular")
 REC709_D65 = (0.64, 0.33, 0.30, 0.60, 0.15, 0.06, 0.3127, 0.3290)
@@ -225,10 +237,11 @@ def export_textures(ds, out_dir, overwrite: bool = False) -> list[Path]:
     """Write every texture of :data:`TEXTURES` (module doc) into ``out_dir`` (made if missing).
     Existing files of these names are kept unless ``overwrite``. Returns the paths."""
     out_dir = Path(out_dir)
-    paths = [out_dir / f"{stem}.exr" for stem in TEXTURES]
+    comments = {**TEXTURES, **{k: v for k, v in UNCERTAINTY_TEXTURES.items() if k in ds}}
+    paths = [out_dir / f"{stem}.exr" for stem in comments]
     refuse_clash(paths, out_dir, overwrite)
     out_dir.mkdir(parents=True, exist_ok=True)
-    maps = texture_maps(ds)
-    for p, stem in zip(paths, TEXTURES):
-        write_exr(p, maps[stem], header(ds, TEXTURES[stem], stem in COLOUR_TEXTURES))
+    maps = {**texture_maps(ds), **{k: np.asarray(ds[k].values, np.float32) for k in UNCERTAINTY_TEXTURES if k in ds}}
+    for p, stem in zip(paths, comments):
+        write_exr(p, maps[stem], header(ds, comments[stem], stem in COLOUR_TEXTURES))
     return paths
