@@ -414,7 +414,9 @@ def test_messages_say_what_is_wrong(work, tmp_path, capsys):
 def test_ctrl_c_stops_a_fit_with_one_line_and_it_resumes(work, tmp_path):
     out = tmp_path / "r.zarr"
     cmd = [sys.executable, "-m", "paper_repro", "fit", str(work / "cap.zarr"), "--monitor", str(work / "monitor.json"), "--out", str(out), *FIT]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # Ctrl-C's SIGINT at its default disposition (a test run in the background inherits it ignored)
+    restore = lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=restore)
     key = tmp_path / "r.zarr.partial" / "key"  # written once the work directory is set up (after its lock)
     for _ in range(600):
         if key.exists() or proc.poll() is not None:
