@@ -215,16 +215,25 @@ def bench_lm(P: int = 4096, steps=(4, 8, 16), repeat: int = 2) -> dict:
     return {"pixels": P, "rows": rows}
 
 
+def _cold_and_warm(code: str) -> tuple[dict, dict]:
+    """Run the Python ``code`` (which prints one JSON line last) in two fresh processes sharing an
+    empty compilation cache: the first compiles (``cold``), the second loads (``warm``)."""
+    import subprocess
+    import sys
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "PAPER_REPRO_JAX_CACHE": cache}
+        runs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env) for _ in range(2)]
+    cold, warm = (json.loads(r.stdout.strip().splitlines()[-1]) for r in runs)
+    return cold, warm
+
+
 def bench_fit(capture: str, monitor: str, per_pixel_size: int | None = None) -> dict:
     """Wall time per stage, CPU time and peak memory of a whole reconstruction, in a fresh process
     with an empty compilation cache (compilation included, as the first ``paper-repro fit`` on a
     machine pays it), then once more in another process that finds the programs in the cache
     (``warm``: every later fit of a capture of that size)."""
-    import os
-    import subprocess
-    import sys
-    import tempfile
-
     code = (
         "import json, resource, time\n"
         "from paper_repro import calibration, fit, store\n"
@@ -235,10 +244,7 @@ def bench_fit(capture: str, monitor: str, per_pixel_size: int | None = None) -> 
         "print(json.dumps({'timings_s': res.attrs['timings_s'], 'size': ds.sizes['y'], 'stages': res.attrs['stages'], "
         "'cpu_s': ru.ru_utime + ru.ru_stime, 'peak_rss_gib': ru.ru_maxrss / 2**20}))\n"
     )
-    with tempfile.TemporaryDirectory() as cache:
-        env = {**os.environ, "PAPER_REPRO_JAX_CACHE": cache}
-        cold, warm = (json.loads(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                                                env=env).stdout.strip().splitlines()[-1]) for _ in range(2))
+    cold, warm = _cold_and_warm(code)
     paper = {"coupled": 15 * 60.0, "per_pixel": 90 * 60.0, "upsample": 10 * 60.0, "total": 2 * 3600.0}
     return {"capture": capture, **cold, "warm": {k: warm[k] for k in ("timings_s", "cpu_s", "peak_rss_gib")},
             "paper_matlab_quad_core_s": paper, "goal_total_s": 120.0 if cold["size"] == 1024 else None, "goal_peak_rss_gib": 8.0}
@@ -250,11 +256,6 @@ def bench_calibrate(capture: str, n_pixels: int = 400) -> dict:
     compilation cache (``cold``, the first ``paper-repro calibrate`` on a machine), once more in
     the same process (``same_process``), and in another process that finds the compiled programs
     in the cache (``warm``)."""
-    import os
-    import subprocess
-    import sys
-    import tempfile
-
     code = (
         "import json, time\n"
         "from paper_repro import calibration, store\n"
@@ -265,10 +266,7 @@ def bench_calibrate(capture: str, n_pixels: int = 400) -> dict:
         "print(json.dumps({'seconds': times, 'pixels': rep['pixels'], 'evaluations': rep['evaluations'], "
         "'jacobian_evaluations': rep['jacobian_evaluations'], 'relative_rms_after': rep['relative_rms_after']}))\n"
     )
-    with tempfile.TemporaryDirectory() as cache:
-        env = {**os.environ, "PAPER_REPRO_JAX_CACHE": cache}
-        cold, warm = (json.loads(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                                                env=env).stdout.strip().splitlines()[-1]) for _ in range(2))
+    cold, warm = _cold_and_warm(code)
     return {"capture": capture, "pixels": cold["pixels"], "cold_s": cold["seconds"][0], "same_process_s": cold["seconds"][1],
             "warm_s": warm["seconds"][0], "evaluations": cold["evaluations"], "jacobian_evaluations": cold["jacobian_evaluations"],
             "relative_rms_after": cold["relative_rms_after"], "goal_cold_s": 60.0, "goal_warm_s": 10.0}
