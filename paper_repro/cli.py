@@ -34,10 +34,12 @@ Ctrl-C exits with status 130 at once; any other exception is a bug and keeps its
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import errno
 import json
 import os
+import signal
 import sys
 import tempfile
 from pathlib import Path
@@ -560,6 +562,32 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
+@contextlib.contextmanager
+def _on_interrupt(message: str):
+    """While the command runs, Ctrl-C (SIGINT) prints ``message`` and exits with status 130 at
+    once, wherever the main thread is (an import, a wait for a worker thread): what the command
+    leaves is resumable or removed by its next run. SIGINT left ignored (a background job) stays
+    ignored; off the main thread nothing changes."""
+    def handler(signum, frame):
+        print(message, file=sys.stderr)
+        sys.stderr.flush()
+        sys.stdout.flush()
+        os._exit(130)
+
+    try:
+        previous = signal.getsignal(signal.SIGINT)
+        if previous is signal.SIG_IGN:
+            raise ValueError("SIGINT is ignored")
+        signal.signal(signal.SIGINT, handler)
+    except ValueError:  # not the main thread, or ignored on purpose
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     interrupted = "interrupted"
@@ -572,7 +600,8 @@ def main(argv=None) -> int:
         args = _parser().parse_args(argv)
         if args.command == "fit":
             interrupted = "interrupted; rerun the same command to resume"
-        return args.func(args)
+        with _on_interrupt(interrupted):
+            return args.func(args)
     except UserError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

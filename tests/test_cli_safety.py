@@ -413,10 +413,11 @@ def test_messages_say_what_is_wrong(work, tmp_path, capsys):
 
 def test_ctrl_c_stops_a_fit_with_one_line_and_it_resumes(work, tmp_path):
     out = tmp_path / "r.zarr"
-    cmd = [sys.executable, "-m", "paper_repro", "fit", str(work / "cap.zarr"), "--monitor", str(work / "monitor.json"), "--out", str(out), *FIT]
-    # Ctrl-C's SIGINT at its default disposition (a test run in the background inherits it ignored)
-    restore = lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=restore)
+    args = ["fit", str(work / "cap.zarr"), "--monitor", str(work / "monitor.json"), "--out", str(out), *FIT]
+    # python -m paper_repro with Ctrl-C's usual disposition (a test run in the background inherits SIGINT ignored)
+    code = f"import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); from paper_repro.cli import main; sys.exit(main({args!r}))"
+    cmd = [sys.executable, "-c", code]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     key = tmp_path / "r.zarr.partial" / "key"  # written once the work directory is set up (after its lock)
     for _ in range(600):
         if key.exists() or proc.poll() is not None:
