@@ -418,7 +418,11 @@ def test_result_store_and_textures(captures, monitor, tmp_path):
     emission, _ = monitor
     res = fit.reconstruct(pyn, emission, fit.FitConfig(stages=(), high_res=(32, 1)), progress=False)
     paths = results.export_textures(res, tmp_path / "tex")
-    assert sorted(p.name for p in paths) == sorted(f"{k}.exr" for k in results.TEXTURES)
+    from paper_repro.export.textures import UNCERTAINTY_TEXTURES
+
+    # the maps of TEXTURES and, since the fit computed them (FitConfig.uncertainty), the uncertainty maps
+    assert all(k in res for k in UNCERTAINTY_TEXTURES)
+    assert sorted(p.name for p in paths) == sorted(f"{k}.exr" for k in {**results.TEXTURES, **UNCERTAINTY_TEXTURES})
     from paper_repro.capture_io import read_photo
 
     np.testing.assert_allclose(read_photo(tmp_path / "tex" / "diffuse.exr"), res.a_d.values, rtol=1e-6)
