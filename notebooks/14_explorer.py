@@ -1,79 +1,63 @@
 # %% [markdown]
-# # Explorer: one pixel's data and fit
+# # Explorer: the spectrum and the fit, pixel by pixel and frequency by frequency
 #
-# Pick a pixel and see what the fit made of it: the measured spectrum along the horizontal and
-# vertical frequency axes, $Z(\Omega, 0)$ and $Z(0, \Omega)$ (Eq. 5; black dots, held-out
-# frequencies grey), the fitted model's spectrum (Eq. 10-12; solid, with its diffuse and
-# specular parts dashed), the fitted reflectance lobe over the screen $f_0(x)$ (Eq. 9; the cross
-# marks the mirror point $x^*$ of App. C), and the fitted maps $a_d$, $a_s$, $1/\sigma$ and the
-# normal (Sec. 7) with the pixel marked.
+# ## What you will see
 #
-# The drawing is `paper_repro.pixel.draw_pixel`. The first cell draws a fixed pixel (the
-# sharpest highlight of MIX, P4 of Fig. 2) and saves the figure; the last cell makes it
-# interactive with sliders and a dataset menu (in Jupyter with ipywidgets; when the notebook
-# runs headless it just builds the widgets).
+# One figure of a dataset (`paper_repro.explorer.Explorer`), drawn first for a fixed pixel, then
+# with controls:
+#
+# * top left, **the spectrum over the image at one frequency** $\omega = k d$ (Eq. 5): the
+#   magnitude $|Z|$ (log scale) and the phase of every pixel, measured, predicted by the fit
+#   (Eq. 10-12) or their difference; the phase is greyed out where $|Z|$ is down in the noise;
+# * top middle, **one pixel's spectrum along a frequency direction** $d$: the x and y axes or one
+#   of the two diagonals, the four directions of the capture (Sec. 8). Black dots are the
+#   measurements the fit used, grey dots the held-out frequencies (5, 8, 14, 30, on the axes) it
+#   never saw; the solid line is the fitted model, its diffuse and specular parts dashed, the
+#   dotted line the noise floor, and the ring the frequency of the images;
+# * top right, **the pixel's fitted lobe** $f_0(x)$ over the screen (Eq. 9, log scale), the cross
+#   at its mirror point $x^*$ (App. C);
+# * bottom, **the maps** (Sec. 7): $a_d$, $a_s$, $1/\sigma$, $\gamma$ and the normal, of the fit
+#   or of the simulation's truth, and the fit's error at the held-out frequencies, the pixel
+#   marked in red on every image. The title compares the pixel's fitted unknowns with the truth.
+#
+# In the interactive part, the dataset menu has the six samples of the paper and the two failure
+# cases of Fig. 11 (a dataset not built yet is simulated, calibrated and fitted when chosen, with
+# its progress shown under the controls); the pixel is chosen with the sliders, Fig. 2's example
+# points P1-P4, or a click on any image; the frequency with the direction buttons and the slider,
+# or a click on the spectrum. Every change updates the same figure in place. In JupyterLab (with
+# ipympl, installed with the project) the figure is a live widget that takes the clicks; where
+# ipympl is missing the explorer shows a picture of the figure after each change.
 
 # %%
-import matplotlib.pyplot as plt
+# %matplotlib inline
 import numpy as np
 
-from paper_repro import figures, pixel
-from paper_repro.pipeline import SAMPLES, Workspace
+from paper_repro import figures
+from paper_repro.explorer import Explorer
+from paper_repro.pipeline import Workspace
 
 ws = Workspace.from_env()
-_cache = {}
-
-
-def load(name):
-    """Capture, fit and calibrated emission of dataset ``name`` (kept once loaded)."""
-    if name not in _cache:
-        _cache[name] = (ws.capture(name), ws.result(name), ws.monitor(ws.screen(name)))
-    return _cache[name]
-
-
-ds, res, emission = load("mix")
-y0, x0 = pixel.select_points(ds.a_d.values, ds.a_s.values, ds.sigma.values)["P4"]
 
 # %% [markdown]
 # ## A fixed pixel
+# MIX at P4, the sharpest highlight of Fig. 2, with the spectrum along the horizontal axis and the
+# images at $\omega = (10, 0)$: the highlight's spectrum stays flat out to the highest frequencies
+# (a narrow lobe), and at frequency 10 only the glossy materials still have energy.
 
 # %%
-fig = plt.figure(figsize=(16, 8), constrained_layout=True)
-theta = pixel.draw_pixel(fig, ds, res, emission, y0, x0, name="MIX")
-figures.save(fig, "14_explorer")
+fixed = Explorer(ws, "mix", at="P4", direction="x", k=10, canvas="agg")
+figures.save(fixed.figure, "14_explorer")
+theta = fixed.theta
 a_d, a_s, sigma, gamma = theta[:3].mean(), theta[3:6].mean(), np.exp(theta[6]), 1 + np.exp(theta[7])
 print(f"MIX, P4: a_d = {a_d:.2f}, a_s = {a_s:.2f}, sigma = {sigma:.2g}, gamma = {gamma:.2g}")
+fixed.figure
 
 # %% [markdown]
 # ## Interactive
-# Move the sliders or change the dataset: the figure is redrawn for that pixel below the controls
-# (the figure above is the starting pixel). Nothing is drawn until a control changes, so the cell
-# also runs headless.
+# The controls are above the figure; the line under them reports what is being built and any
+# error. Nothing changes until a control does, so the cell also runs headless.
 
 # %%
 # NBVAL_IGNORE_OUTPUT
-import ipywidgets as widgets
-from IPython.display import display
-
-N = ds.sizes["y"]
-out = widgets.Output()
-controls = {
-    "name": widgets.Dropdown(options=list(SAMPLES), value="mix", description="dataset"),
-    "y": widgets.IntSlider(value=y0, min=0, max=N - 1, description="y (row)", continuous_update=False),
-    "x": widgets.IntSlider(value=x0, min=0, max=N - 1, description="x (column)", continuous_update=False),
-}
-
-
-def redraw(_change=None):
-    name, y, x = (controls[k].value for k in ("name", "y", "x"))
-    d, r, e = load(name)
-    with out:
-        out.clear_output(wait=True)
-        f = plt.figure(figsize=(16, 8), constrained_layout=True)
-        pixel.draw_pixel(f, d, r, e, min(y, d.sizes["y"] - 1), min(x, d.sizes["x"] - 1), name=name.upper())
-        plt.show()
-
-
-for c in controls.values():
-    c.observe(redraw, names="value")
-display(widgets.HBox(list(controls.values())), out)
+explorer = Explorer(ws, "mix", at="P4")
+explorer.widget

@@ -19,7 +19,7 @@ from typing import NamedTuple
 import jax.numpy as jnp
 import numpy as np
 
-from . import model, specular
+from . import model, patterns, specular
 from .emission import MonitorEmission
 from .setup import Setup
 
@@ -59,15 +59,9 @@ def data_slice(ds, y: int, x: int, axis: str = "x") -> Slice:
     r"""The measured spectrum :math:`Z_{ij}` (Eq. 5, combined from the phase photos by Sec. 4.3's
     rule) of pixel (row ``y``, column ``x``) at the capture's frequencies :math:`\omega = k e_a`,
     :math:`k \ge 0` (DC included), sorted by ``k``: Fig. 2's black and grey dots."""
-    y, x = _check_pixel(ds, y, x)
-    a = _axis(axis).astype(int)
-    fx, fy = ds.freq_x.values.astype(int), ds.freq_y.values.astype(int)
-    k = fx * a[0] + fy * a[1]
-    on = (fx * a[1] == 0) & (fy * a[0] == 0) & (k >= 0)  # on the axis, non-negative side
-    idx = np.flatnonzero(on)
-    idx = idx[np.argsort(k[idx], kind="stable")]
-    sp = ds.spectrum.isel(frequency=idx, y=y, x=x).values  # (F, 3, 2)
-    return Slice(k[idx].astype(np.float64), sp[..., 0] + 1j * sp[..., 1], ds.held_out.values[idx].astype(bool))
+    _check_pixel(ds, y, x)
+    _axis(axis)
+    return data_slice_along(ds, y, x, axis)
 
 
 def noise_floor(ds, res=None, frequency: int = 40, glossy_sigma: float = 0.1) -> float:
@@ -88,6 +82,37 @@ def noise_floor(ds, res=None, frequency: int = 40, glossy_sigma: float = 0.1) ->
     return float(np.median(mag))
 
 
+DIRECTIONS = dict(zip(("x", "y", "diagonal", "antidiagonal"), patterns.DIRECTIONS))
+"""The capture's four frequency directions by name (Sec. 8, :data:`paper_repro.patterns.DIRECTIONS`),
+``{"x": (1, 0), "y": (0, 1), "diagonal": (1, 1), "antidiagonal": (1, -1)}``:
+along direction :math:`d` the frequencies are :math:`\\omega = k d`, :math:`k = 0, 1, 2, \\dots`
+(on the diagonals :math:`|\\omega| = \\sqrt 2 k`)."""
+
+
+def direction_vector(direction: str) -> np.ndarray:
+    """The integer vector :math:`d` (2,) of a direction of :data:`DIRECTIONS`."""
+    if direction not in DIRECTIONS:
+        raise ValueError(f"direction must be one of {tuple(DIRECTIONS)}, got {direction!r}")
+    return np.array(DIRECTIONS[direction], dtype=np.int64)
+
+
+def data_slice_along(ds, y: int, x: int, direction: str = "x") -> Slice:
+    r"""The measured spectrum :math:`Z_{ij}` (Eq. 5) of pixel (row ``y``, column ``x``) at the
+    capture's frequencies :math:`\omega = k d` along any of the four :data:`DIRECTIONS`
+    (:math:`k \ge 0`, DC included), sorted by ``k``; on the axes the same as :func:`data_slice`."""
+    y, x = _check_pixel(ds, y, x)
+    d = direction_vector(direction)
+    fx, fy = ds.freq_x.values.astype(np.int64), ds.freq_y.values.astype(np.int64)
+    dot = fx * d[0] + fy * d[1]
+    on = (fx * d[1] == fy * d[0]) & (dot >= 0) & (dot % (d @ d) == 0)  # omega = k d, k a non-negative integer
+    idx = np.flatnonzero(on)
+    k = dot[idx] // (d @ d)
+    order = np.argsort(k, kind="stable")
+    idx, k = idx[order], k[order]
+    sp = ds.spectrum.isel(frequency=idx, y=y, x=x).values  # (F, 3, 2)
+    return Slice(k.astype(np.float64), sp[..., 0] + 1j * sp[..., 1], ds.held_out.values[idx].astype(bool))
+
+
 # --- the model ----------------------------------------------------------------------------------
 
 
@@ -106,11 +131,20 @@ def model_slice(theta, point, setup: Setup, emission: MonitorEmission | None = N
     non-integer, frequencies ``k`` (default: 0 and 200 log-spaced values in [0.5, 60]), split into
     :math:`a_d \sum_k \hat A_{DWE,k}\hat N_{DWE,k}` and :math:`a_s \sum_l \widehat{N_{S,l}N_{WE}}`:
     Fig. 2's solid and dashed lines. ``theta`` (10,), ``point`` (3,)."""
+    _axis(axis)
+    return model_slice_along(theta, point, setup, emission, k, axis)
+
+
+def model_slice_along(theta, point, setup: Setup, emission: MonitorEmission | None = None, k=None,
+                      direction: str = "x") -> ModelSlice:
+    r"""The fitted spectrum :math:`\hat f_0(k d)` of one pixel (Eq. 10-12) along any of the four
+    :data:`DIRECTIONS` at frequencies ``k`` (default as :func:`model_slice`), split into its
+    diffuse and specular parts; on the axes the same as :func:`model_slice`."""
     theta = np.asarray(theta)
     if theta.shape != (model.N_UNKNOWNS,):
         raise ValueError(f"theta must have shape ({model.N_UNKNOWNS},), got {theta.shape}")
     k = np.r_[0.0, np.geomspace(0.5, 60.0, 200)] if k is None else np.asarray(k, dtype=np.float64).ravel()
-    omega = k[:, None] * _axis(axis)[None, :]
+    omega = k[:, None] * direction_vector(direction).astype(np.float64)[None, :]
     pre = model.precompute(setup, np.asarray(point, np.float64).reshape(1, 3), emission, omega)
     th = jnp.asarray(theta[None], dtype=pre.frame.T.dtype)
     _, _, _, _, n = model.unpack(th)
@@ -292,7 +326,7 @@ def falloff_frequency(ms: ModelSlice, floor: float) -> float:
     return float(np.exp(lk[0] + t * (lk[1] - lk[0])))
 
 
-# --- the explorer's view -----------------------------------------------------------------------------
+# --- one pixel in one figure -------------------------------------------------------------------------
 
 
 def _grey(z):
@@ -338,7 +372,7 @@ def _map_images(ds_or_res):
 
 
 def draw_pixel(fig, ds, res, emission: MonitorEmission, y: int, x: int, name: str | None = None):
-    r"""The explorer's view of pixel (row ``y``, column ``x``): its measured spectrum along the
+    r"""One figure of pixel (row ``y``, column ``x``): its measured spectrum along the
     horizontal and vertical frequency axes with the fit (Sec. 4.4, Eq. 10-12), the fitted primal
     lobe :math:`f_0` over the screen (Eq. 9), and the fitted maps :math:`a_d`, :math:`a_s`,
     :math:`1/\sigma` and the normal (Sec. 7) with the pixel marked. Draws into ``fig`` (cleared)
