@@ -385,7 +385,7 @@ def _relight(args) -> int:
     from .emission import MonitorEmission
     from .export.textures import write_exr
     from .fit import sample_points, setup_of
-    from .results import open_result, valid_map
+    from .results import open_result, render_lobe, valid_map
 
     if not (0 <= args.black_level < 1) or args.ambient < 0:
         raise UserError("--black-level must be in [0, 1) and --ambient >= 0")
@@ -408,7 +408,7 @@ def _relight(args) -> int:
     setup = setup_of(res)
     pts = sample_points(res)
     maps = {k: res[k].values for k in render.MAP_NAMES}
-    kw = dict(emission=emission, view=E, fresnel=RELIGHT_FRESNEL[args.fresnel], lobe=args.lobe)
+    kw = dict(emission=emission, view=E, fresnel=RELIGHT_FRESNEL[args.fresnel], lobe=args.lobe or render_lobe(res))
     try:
         img = render.render_maps(maps, pts, setup, disk, **kw)
         if args.black_level > 0:
@@ -551,7 +551,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--fresnel", choices=tuple(RELIGHT_FRESNEL), default="schlick",
                    help="schlick: Fresnel restored at the new geometry (default); none: the normal-incidence a_s as is; "
                    "capture: the capture's factor frozen (Fig. 10's 'without Fresnel')")
-    r.add_argument("--lobe", choices=("blinn", "gaussian"), default="blinn", help="the two lobes as Blinn lobes (the paper's, default) or App. C's Gaussians")
+    r.add_argument("--lobe", choices=("microfacet", "blinn", "gaussian"), default=None,  # render.LOBES
+                   help="the specular lobe: Beckmann microfacet, Blinn (the paper's renderings) or App. C's Gaussians "
+                   "(default: the one the fit's model used, microfacet unless it was fitted with the paper's App. C lobe)")
     r.add_argument("--black-level", type=float, default=0.0, help="the rest of the screen glows at this fraction of white (default 0; the simulator's 0.002)")
     r.add_argument("--ambient", type=float, default=0.0, help="room light reaching the sample, relative to white (default 0; the simulator's 0.002)")
     r.add_argument("--out", required=True, help="output rendering, linear EXR (the sample square, row 0 = +y)")

@@ -192,20 +192,11 @@ def monitor(s: DiagnosisSettings):
 # --- quadrature of the exact terms ------------------------------------------------------------
 
 
-def _chol2(S):
-    """Lower Cholesky factors of a batch of 2 x 2 covariances (by hand: docs/conventions.md, "Known traps")."""
-    a = jnp.sqrt(S[..., 0, 0])
-    b = S[..., 1, 0] / a
-    c = jnp.sqrt(jnp.maximum(S[..., 1, 1] - b**2, 0.0))
-    z = jnp.zeros_like(a)
-    return jnp.stack([jnp.stack([a, z], -1), jnp.stack([b, c], -1)], -2)
-
-
 def frame_nodes(m, S, nodes: int, radius: float):
     """Quadrature nodes (B, n*n, 2) on grids along the principal axes of N(m, S) ((B, 2), (B, 2, 2)),
     +-``radius`` standard deviations, ``nodes`` per axis, and their weights (B,) and the grid
     coordinates ``u`` (n,) with the Cholesky factors ``L`` (B, 2, 2)."""
-    L = _chol2(S)
+    L = G.chol2(S)
     u = jnp.linspace(-radius, radius, nodes, dtype=m.dtype)
     U = jnp.stack(jnp.meshgrid(u, u), -1).reshape(-1, 2)  # row r = u_2, column c = u_1
     x = m[:, None, :] + jnp.einsum("bij,nj->bni", L, U)
@@ -292,7 +283,7 @@ def exact_diffuse_spectra(setup, points, emission, omega, s: DiagnosisSettings =
 
 LOBES = ("linearised", "exact", "brdf")
 """The specular lobes :func:`exact_lobe_spectra` integrates: App. C's linearisation (the model's,
-a check), the exact pull-back of App. C's half-vector Gaussians, and the simulator's lobe."""
+a check of the "app_c" model), the exact pull-back of App. C's half-vector Gaussians, and the simulator's lobe."""
 
 
 @partial(jax.jit, static_argnames=("nodes", "radius", "aspect", "emission", "lobe"))

@@ -207,6 +207,7 @@ def relight_renderings(result: xr.Dataset, truth: xr.Dataset, fresnel=True, emis
     from . import render
     from .emission import MonitorEmission
     from .fit import sample_points, setup_of
+    from .results import render_lobe
     from .setup import Setup
 
     emission = MonitorEmission(**result.attrs["emission"]) if emission is None else emission
@@ -219,7 +220,7 @@ def relight_renderings(result: xr.Dataset, truth: xr.Dataset, fresnel=True, emis
     out = []
     for vs in at["views"].values():
         view = Setup.from_dict(vs)
-        kw = dict(emission=emission, view=view, fresnel=fresnel)
+        kw = dict(emission=emission, view=view, fresnel=fresnel, lobe=render_lobe(result))
         glow = render.render_maps(maps, pts, setup, np.ones((9, 16)), **kw)
         out.append([(1 - black) * render.render_maps(maps, pts, setup, tuple(light), **kw) + black * glow + room for light in at["lights"]])
     return np.asarray(out, np.float32)

@@ -45,7 +45,7 @@ NEIGHBOURS = tuple((dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or d
 """Offsets of the 8 neighbours whose fits ``FitConfig.neighbour_restarts`` tries as starts."""
 
 FIT_MODULES = ("fit", "lm", "model", "priors", "upsample", "initial", "blocks", "fresnel", "gaussians", "diffuse", "specular",
-               "patterns", "emission", "setup", "store", "_checks", "results", "errors", "uncertainty")
+               "patterns", "emission", "setup", "store", "_checks", "results", "errors", "uncertainty", "microfacet")
 """The modules of ``paper_repro`` that a fit runs: every one that importing this module imports,
 and :mod:`paper_repro.results`, which writes its store."""
 
@@ -64,7 +64,9 @@ _FINGERPRINT = hashlib.sha256(b"".join((Path(__file__).parent / f"{name}.py").re
 
 @dataclass(frozen=True)
 class FitConfig:
-    """Settings of the reconstruction; defaults are the paper's (Sec. 7.1 footnote 1, App. D, E)."""
+    """Settings of the reconstruction. The stages, priors, initial guess and upsampling are the
+    paper's (Sec. 7.1 footnote 1, App. D, E, Sec. 7.2); the specular lobe and the per-pixel stage's
+    restarts are this project's (:meth:`paper` gives the paper's method as published)."""
 
     stages: tuple = ((32, 12), (64, 3), (128, 3))  # (width, LM iterations), coupled priors
     high_res: tuple = (512, 4)  # independent per pixel
@@ -88,6 +90,21 @@ class FitConfig:
     neighbour_fraction: float | None = 0.0005  # ... and so do those that leave more of the data unexplained
     neighbour_passes: int = 2  # rounds of neighbour restarts (the second starts from the first's fits)
     uncertainty: bool = True  # per-pixel uncertainty maps (paper_repro.uncertainty) in the result
+    # the specular lobe the model predicts (paper_repro.model.SPECULAR_LOBES): "microfacet" (this
+    # project's: the Beckmann microfacet lobe to second order on the screen) or "app_c" (the paper's)
+    lobe: str = "microfacet"
+
+    def __post_init__(self):
+        model.lobe_strength(self.lobe)  # ValueError for an unknown lobe
+
+    @classmethod
+    def paper(cls, **changes) -> "FitConfig":
+        """The paper's method as published (Sec. 7, App. C-E): App. C's specular lobe and the
+        per-pixel stage's basic restarts only (the cost-, lobe-, flat-normal- and neighbour-based ones
+        off); ``changes`` override fields."""
+        base = dict(lobe="app_c", lobe_fraction=None, refit_cost=None, flat_restarts=False, refit_albedo=float("inf"),
+                    neighbour_restarts=False, neighbour_fraction=None)
+        return cls(**{**base, **changes})
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -167,8 +184,8 @@ def data_vectors(Z, mask) -> np.ndarray:
     return np.where(mask[..., None], pairs, np.float32(0)).reshape(Z.shape[:-2] + (-1,))
 
 
-def _pre(m: Measurements, emission: MonitorEmission) -> model.Precomputed:
-    return model.precompute(m.setup, m.points.reshape(-1, 3), emission, m.frequencies, dtype=jnp.float32)
+def _pre(m: Measurements, emission: MonitorEmission, cfg: FitConfig) -> model.Precomputed:
+    return model.precompute(m.setup, m.points.reshape(-1, 3), emission, m.frequencies, dtype=jnp.float32, lobe=cfg.lobe)
 
 
 def _data(m: Measurements, pre: model.Precomputed, cfg: FitConfig) -> lm.Data:
@@ -193,7 +210,7 @@ def smoothness(m: Measurements, pre: model.Precomputed, cfg: FitConfig) -> prior
 def fit_coupled(m: Measurements, theta, iterations: int, emission: MonitorEmission, cfg: FitConfig):
     """One coupled stage (Sec. 7.1): theta (w*w, 10) -> (theta, cost)."""
     w = m.Z.shape[0]
-    pre = _pre(m, emission)
+    pre = _pre(m, emission, cfg)
     th, cost = lm.lm_coupled(jnp.asarray(theta, jnp.float32), _data(m, pre, cfg), pre, lm.Priors.of(cfg.point_priors),
                              smoothness(m, pre, cfg), (w, w), iterations, cfg.cg_iterations)
     return np.asarray(th), float(cost)
@@ -241,7 +258,7 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     (accuracy and price of each: ``figures/README.md``)."""
     rows = slice(0, m.Z.shape[0]) if rows is None else rows
     part = Measurements(m.Z[rows], m.mask[rows], m.points[rows], m.frequencies, m.setup)
-    pre = _pre(part, emission)
+    pre = _pre(part, emission, cfg)
     data, pri = _data(part, pre, cfg), lm.Priors.of(cfg.point_priors)
     start = np.asarray(theta, np.float32)
     th, cost, frac = start.copy(), np.full(len(start), np.inf, np.float32), np.full(len(start), np.inf, np.float32)
@@ -344,7 +361,7 @@ def pixel_uncertainty(m: Measurements, theta, emission: MonitorEmission, cfg: Fi
     for y0 in range(0, N, rows):
         ys = slice(y0, min(y0 + rows, N))
         part = Measurements(m.Z[ys], m.mask[ys], m.points[ys], m.frequencies, m.setup)
-        pre = _pre(part, emission)
+        pre = _pre(part, emission, cfg)
         th = np.asarray(theta).reshape(N, N, -1)[ys].reshape(-1, theta.shape[-1])
         n = np.asarray(model.unpack(jnp.asarray(th))[4])
         cos_o = np.sum(n * m.setup.view_direction(part.points.reshape(-1, 3)), -1)[:, None]
@@ -530,7 +547,7 @@ def _reconstruct(ds, full: Measurements, emission, cfg: FitConfig, out, overwrit
             bar.set_description(f"fit: {w}x{w} coupled, {iters} iterations")
             m_w = downsample(full, w)
             if prev is None:
-                theta = initial_theta(m_w.Z.reshape(w * w, *m_w.Z.shape[2:]), _pre(m_w, emission), cfg.initial)
+                theta = initial_theta(m_w.Z.reshape(w * w, *m_w.Z.shape[2:]), _pre(m_w, emission, cfg), cfg.initial)
             else:
                 theta = upsample_theta(prev, theta, m_w, cfg)
             theta, _ = fit_coupled(m_w, theta, iters, emission, cfg)
@@ -539,7 +556,7 @@ def _reconstruct(ds, full: Measurements, emission, cfg: FitConfig, out, overwrit
             bar.update(1)
         t = time.perf_counter()
         if prev is None:
-            theta_hi = initial_theta(m_hi.Z.reshape(hi * hi, *m_hi.Z.shape[2:]), _pre(m_hi, emission), cfg.initial)
+            theta_hi = initial_theta(m_hi.Z.reshape(hi * hi, *m_hi.Z.shape[2:]), _pre(m_hi, emission, cfg), cfg.initial)
         elif prev.Z.shape[0] == hi:
             theta_hi = np.asarray(theta)
         else:

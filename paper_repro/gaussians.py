@@ -65,6 +65,16 @@ def inv2(A: Float[ArrayLike, "... 2 2"]) -> Float[Array, "... 2 2"]:
     return adj / det2(A)[..., None, None]
 
 
+def chol2(S: Float[ArrayLike, "... 2 2"]) -> Float[Array, "... 2 2"]:
+    """Lower Cholesky factors :math:`L L^\top = S` of a batch of 2x2 covariances."""
+    S = jnp.asarray(S)
+    a = jnp.sqrt(S[..., 0, 0])
+    b = S[..., 1, 0] / a
+    c = jnp.sqrt(jnp.maximum(S[..., 1, 1] - b**2, 0.0))
+    z = jnp.zeros_like(a)
+    return jnp.stack([jnp.stack([a, z], -1), jnp.stack([b, c], -1)], -2)
+
+
 def matvec2(A: Float[ArrayLike, "... 2 2"], v: Float[ArrayLike, "... 2"]) -> Float[Array, "... 2"]:
     """``A @ v`` for batches of 2x2 matrices and 2-vectors."""
     A, v = jnp.asarray(A), jnp.asarray(v)

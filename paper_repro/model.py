@@ -33,7 +33,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Complex, Float
 
-from . import blocks, diffuse, patterns, specular
+from . import blocks, diffuse, microfacet, patterns, specular
 from . import gaussians as G
 from ._checks import require
 from .emission import MonitorEmission, emission_gaussian
@@ -82,13 +82,31 @@ def tangent_normal(n_x, n_y):
     return v / jnp.linalg.norm(v, axis=-1, keepdims=True)
 
 
+SPECULAR_LOBES = {"microfacet": 1.0, "app_c": 0.0}
+"""The specular lobes the model can predict, by name, with their tilt strength
+(:func:`paper_repro.specular.screen_lobes`): ``"app_c"`` is the paper's (App. C's normalised
+half-vector Gaussians, linearised onto the screen); ``"microfacet"`` (this project's default) adds
+the first order of the Beckmann microfacet lobe's shadowing and half-vector factors
+(:mod:`paper_repro.microfacet`), the lobe that :mod:`paper_repro.render` and the exported
+renderer scenes draw."""
+
+
+def lobe_strength(lobe: str) -> float:
+    """The tilt strength of a lobe name of :data:`SPECULAR_LOBES`; ``ValueError`` for another name."""
+    if lobe not in SPECULAR_LOBES:
+        raise ValueError(f"specular lobe must be one of {tuple(SPECULAR_LOBES)}, got {lobe!r}")
+    return SPECULAR_LOBES[lobe]
+
+
 class ScreenFrame(NamedTuple):
-    """Capture-wide constants: screen frame T, origin t, front normal n_s, frequencies (F, 2)."""
+    """Capture-wide constants: screen frame T, origin t, front normal n_s, frequencies (F, 2), and the
+    specular lobe's tilt strength (:data:`SPECULAR_LOBES`, a traced scalar)."""
 
     T: Float[Array, "3 2"]
     t: Float[Array, "3"]
     screen_normal: Float[Array, "3"]
     omega: Float[Array, "F 2"]
+    microfacet: Float[Array, ""]
 
 
 class PixelGeometry(NamedTuple):
@@ -112,15 +130,17 @@ class Precomputed(NamedTuple):
 
 
 def precompute(
-    setup: Setup, points, emission: MonitorEmission | None = None, frequencies=None, dtype=None
+    setup: Setup, points, emission: MonitorEmission | None = None, frequencies=None, dtype=None, lobe: str = "microfacet"
 ) -> Precomputed:
     r"""Geometry-only terms for sample points ``points`` (..., 3), flattened to (P, 3) (Sec. 6).
 
     Computes :math:`N_{WE}` and the diffuse spectra
     :math:`K_c(\omega) = \sum_k \mathcal F[A_c N_{DWE,k}](\omega)`, :math:`A_c` the affine factor of
-    Eq. (8) for :math:`n = e_c`, at ``frequencies`` (default: the 33 of Sec. 8).
+    Eq. (8) for :math:`n = e_c`, at ``frequencies`` (default: the 33 of Sec. 8); ``lobe`` names the
+    specular lobe of :data:`SPECULAR_LOBES`.
     Raises ``ValueError`` for wrong shapes, NaNs, or points behind the screen.
     """
+    strength = lobe_strength(lobe)
     emission = MonitorEmission() if emission is None else emission
     omega = patterns.check_frequencies(patterns.capture_frequencies() if frequencies is None else frequencies)
     p = np.asarray(points, dtype=np.float64)
@@ -130,7 +150,7 @@ def precompute(
     if np.any(omega_o[:, 2] <= 0):
         raise ValueError("the camera must see the sample's front side (E above the sample plane)")
     dt = jnp.asarray(1.0).dtype if dtype is None else jnp.dtype(dtype)
-    frame = ScreenFrame(*(jnp.asarray(v, dtype=dt) for v in (setup.T, setup.t, setup.screen_normal, omega)))
+    frame = ScreenFrame(*(jnp.asarray(v, dtype=dt) for v in (setup.T, setup.t, setup.screen_normal, omega, strength)))
     p, x0, d, omega_o = (jnp.asarray(v, dtype=dt) for v in (p, x0, d, omega_o))
     # in blocks of pixels: one compiled program whatever the number of points
     params = jnp.asarray(emission.as_array(), dtype=dt)
@@ -182,6 +202,10 @@ def specular_transform_params(q, pixels: PixelGeometry, frame: ScreenFrame):
     sigma, gamma = jnp.exp(q[..., 0]), 1.0 + jnp.exp(q[..., 1])
     lobes, hits = specular.screen_lobes(pixels.p, n, pixels.omega_o, sigma, gamma, frame.T, frame.t, frame.screen_normal)
     log_c, m, S = G.log_product(lobes, G.expand(pixels.we))
+    widths = jnp.stack(specular.kurtosis_widths(sigma, gamma), axis=-1)
+    lobe = lambda v: v[..., None, :]
+    log_c, m, S = microfacet.corrected_product(log_c, m, S, lobes, lobe(pixels.p), lobe(n), lobe(pixels.omega_o), widths,
+                                               frame.T, frame.t, frame.screen_normal, frame.microfacet)
     ell = jnp.log(2 * jnp.pi) + log_c + 0.5 * jnp.log(G.det2(S))  # log of the transform at 0
     return ell, m, S, hits
 
@@ -296,14 +320,15 @@ def stack_complex(z) -> Float[Array, "... 2"]:
 # --- primal domain (Eq. 9) ----------------------------------------------------
 
 
-def primal_terms(x, theta, p, setup: Setup, emission: MonitorEmission | None = None):
+def primal_terms(x, theta, p, setup: Setup, emission: MonitorEmission | None = None, lobe: str = "microfacet"):
     r"""The terms of :math:`f_0` evaluated pointwise at screen points ``x`` (..., 2) for one pixel
     (``p`` (3,), ``theta`` (10,)), *without* albedos (Fig. 5):
 
     ``diffuse`` (..., 3): :math:`A(x) N_{D,k}(x) N_W(x) N_E(x)` for k = 1..3, and
     ``specular`` (..., 2): :math:`N_{S,l}(x) N_W(x) N_E(x)` for l = 1, 2 (zero where the mirror ray misses).
     Every factor is evaluated from its definition (App. B, App. C, Sec. 4.2-4.3), with no Fourier
-    algebra. Traceable: ``jit`` it with ``setup`` and ``emission`` static.
+    algebra; ``lobe`` names the specular lobe (:data:`SPECULAR_LOBES`). Traceable: ``jit`` it with
+    ``setup``, ``emission`` and ``lobe`` static.
     """
     emission = MonitorEmission() if emission is None else emission
     theta = jnp.asarray(theta)
@@ -319,12 +344,20 @@ def primal_terms(x, theta, p, setup: Setup, emission: MonitorEmission | None = N
     we = jnp.exp(-0.5 * (x[..., 0] ** 2 + (setup.aspect * x[..., 1]) ** 2)) * emission.radiance(x, x0, d)
     ND = G.evaluate(diffuse.inverse_distance4(x0, d), x[..., None, :])  # (..., 3)
     lobes, hits = specular.screen_lobes(p, n, omega_o, sigma, gamma, T, t, ns)
-    NS = jnp.where(hits, G.evaluate(lobes, x[..., None, :]), 0.0)  # (..., 2)
+    NS = G.evaluate(lobes, x[..., None, :])  # (..., 2)
+    if lobe_strength(lobe):  # the microfacet lobe, tilted about its product with N_WE (paper_repro.microfacet)
+        we_g = G.product(patterns.window_gaussian(setup.aspect), emission.gaussian(x0, d))
+        log_c, m, S = G.log_product(lobes, G.expand(we_g))
+        widths = jnp.stack(specular.kurtosis_widths(sigma, gamma), axis=-1)
+        log_c2, m2, S2 = microfacet.corrected_product(log_c, m, S, lobes, p, n, omega_o, widths, T, t, ns, 1.0)
+        # the corrected product lobe x N_WE, divided by N_WE (multiplied back below)
+        NS = G.evaluate(G.Gaussian(jnp.exp(log_c2), m2, S2), x[..., None, :]) / G.evaluate(we_g, x)[..., None]
+    NS = jnp.where(hits, NS, 0.0)
     return (A * we)[..., None] * ND, we[..., None] * NS
 
 
-def primal(x, theta, p, setup: Setup, emission: MonitorEmission | None = None):
+def primal(x, theta, p, setup: Setup, emission: MonitorEmission | None = None, lobe: str = "microfacet"):
     """:math:`f_0(x)` of Eq. (9) for one pixel, RGB (..., 3), at screen points ``x`` (..., 2)."""
-    dif, spec = primal_terms(x, theta, p, setup, emission)
+    dif, spec = primal_terms(x, theta, p, setup, emission, lobe)
     theta = jnp.asarray(theta)
     return dif.sum(-1)[..., None] * theta[A_D] + spec.sum(-1)[..., None] * theta[A_S]

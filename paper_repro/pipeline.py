@@ -132,20 +132,34 @@ class Workspace:
         """The fitted maps of sample ``name`` (Sec. 7), refitted when the capture, the
         calibration, the fit's settings or its code (:func:`paper_repro.fit.code_fingerprint`)
         changed."""
-        from .fit import FitConfig, code_fingerprint, reconstruct
+        from .fit import reconstruct
         from .results import open_result
 
         ds = self.capture(name)
-        screen = self.screen(name)
-        emission = self.monitor(screen)
+        emission = self.monitor(self.screen(name))
         path = self.result_path(name)
-        settings = json.loads(json.dumps(FitConfig().as_dict(), default=str))
-        stale = _mtime(path) < max(_mtime(self.capture_path(name)), _mtime(self.monitor_path(screen)))
-        if stale or any(open_result(path).attrs.get(k) != v for k, v in (("settings", settings), ("code", code_fingerprint()))):
+        if self.result_stale(name):
             self._say(f"fitting {name}")
             path.parent.mkdir(parents=True, exist_ok=True)
             reconstruct(ds, emission, out=path, overwrite=True, progress=self.progress)
         return open_result(path)
+
+    def result_stale(self, name: str) -> str | None:
+        """Why the fit of sample ``name`` must be made (again): missing, older than its capture or
+        its monitor calibration, or made with other settings or code; None when it is up to date."""
+        from .fit import FitConfig, code_fingerprint
+        from .results import open_result
+
+        path = self.result_path(name)
+        if not path.exists():
+            return "missing"
+        if _mtime(path) < max(_mtime(self.capture_path(name)), _mtime(self.monitor_path(self.screen(name)))):
+            return "older than its capture or calibration"
+        settings = json.loads(json.dumps(FitConfig().as_dict(), default=str))
+        attrs = open_result(path).attrs
+        if attrs.get("settings") != settings:
+            return "other settings"
+        return "other code" if attrs.get("code") != code_fingerprint() else None
 
     def metrics(self, name: str) -> dict:
         """:func:`paper_repro.evaluate.evaluate` of the fit against the truth (cached JSON)."""

@@ -30,16 +30,9 @@ from .emission import MonitorEmission
 from .setup import Setup
 
 
-def _cholesky2(S):
-    """Lower Cholesky factor of a 2x2 covariance (by hand, see docs/conventions.md, "Known traps")."""
-    a = jnp.sqrt(S[0, 0])
-    b = S[1, 0] / a
-    return jnp.array([[a, 0.0], [b, jnp.sqrt(S[1, 1] - b**2)]])
-
-
 def _frame_grid(m, S, omega, radius: float):
     """Nodes (N, 2) and the common quadrature weight of a grid along the axes of N(m, S)."""
-    L = _cholesky2(S)
+    L = G.chol2(S)
     kappa = float(jnp.max(jnp.linalg.norm(jnp.asarray(omega) @ L, axis=-1)))
     h = min(0.5, 2 * np.pi / (kappa + 12.0))
     n = 32 * int(np.ceil((2 * radius / h + 1) / 32))  # few distinct sizes: few recompilations

@@ -24,13 +24,19 @@ each :math:`g` a *normalised* density over :math:`\Pi_{p,n}`, so that, exactly a
            \qquad f_s\,(n^\top\omega_i) = a_s \frac{F}{F_0}\,\frac{\tfrac12\sum_l g_{\sigma_l}(y)}{4\,(\omega_i^\top h)\,(n^\top h)^3}
 
 (:math:`d\omega_h/d\omega_i = 1/(4\,\omega_i^\top h)`, :math:`dy/d\omega_h = 1/\cos^3\theta_h`).
+``lobe="microfacet"`` (the default, this project's): the Beckmann microfacet lobe, :math:`g_\sigma =
+\mathcal N(y; 0, \sigma^2 I)` times Smith's shadowing and the half-vector factor of
+:func:`paper_repro.microfacet.factor`, i.e. :math:`f_s = a_s \frac{F}{F_0}\frac{D G}{4 (n^\top\omega_i)
+(n^\top\omega_o)}` with :math:`D` Beckmann of roughness :math:`\sqrt2\sigma_l` per lobe: the lobe
+the fit's default model approximates (:data:`paper_repro.model.SPECULAR_LOBES`) and the one
+renderers draw from the exported maps (:mod:`paper_repro.export`).
 ``lobe="blinn"`` (the paper's renderings, Sec. 5.2-5.3): the Blinn lobe
 :math:`g_\sigma(y) = \frac{\alpha - 2}{2\pi}(n^\top h)^\alpha`, :math:`\alpha = \sigma^{-2}`
 (:func:`paper_repro.specular.blinn_exponent`), normalised over the plane; :math:`(n^\top h)^\alpha
 \approx e^{-|y|^2/2\sigma^2}` for small :math:`\sigma`, with a little heavier tails.
 Lobes wider than :math:`\sigma_l = 0.5` (:math:`\alpha < 4`) are clamped to :math:`\alpha = 4`.
 ``lobe="gaussian"``: :math:`g_\sigma = \mathcal N(y; 0, \sigma^2 I)`, the model's own half-vector
-lobe before its linearisation onto the screen (App. C).
+lobe before its linearisation onto the screen (App. C; what the ``"app_c"`` model fits).
 :math:`F` is Schlick's with :math:`F_0 = 0.06` (:mod:`paper_repro.fresnel`): ``fresnel=True``
 restores it at every incident direction of the new geometry (Sec. 5.3); ``fresnel="capture"``
 freezes it at its capture value :math:`F(n^\top\omega_o^{cap})` (what the fit observed at the
@@ -86,6 +92,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import fresnel as fresnel_mod
+from . import microfacet
 from .emission import MonitorEmission
 from .setup import Setup, check_points
 
@@ -95,6 +102,9 @@ MAP_NAMES = ("a_d", "a_s", "sigma", "gamma", "normal")
 _MIP_FACTOR = 0.6
 """Mip level = log2(factor x node footprint / LCD pixel): 0.6 measured best against brute-force
 integration of a rasterised disk (between 0.4 and 2: rim errors up to 0.5%, 1%)."""
+
+LOBES = ("microfacet", "blinn", "gaussian")
+"""The specular lobes :func:`render_maps` draws (module doc)."""
 
 BLINN_MAX_SIGMA = 0.5
 """Blinn lobes are normalised by (alpha - 2)/(2 pi): widths above this (alpha < 4) are clamped."""
@@ -403,7 +413,7 @@ def _emission(x, x0, d, em):
 
 def _density(t2, s, lobe: str):
     """Half-vector-plane density g_s(y) (per unit y-area) at |y|^2 = ``t2`` (see module doc)."""
-    if lobe == "gaussian":
+    if lobe in ("gaussian", "microfacet"):
         return jnp.exp(-0.5 * t2 / s**2) / (2 * jnp.pi * s**2)
     s = jnp.minimum(s, BLINN_MAX_SIGMA)
     alpha = s**-2.0
@@ -487,9 +497,21 @@ def _lobes_on_screen(wi, cos_i, wo, n, sigmas, weights, fcap, lobe, fresnel):
     t2 = sum((H[c] - Hn * n[c]) ** 2 for c in range(3)) / Hn_c**2  # tan^2 of the half angle, no cancellation
     cos_d = 0.5 * Hlen  # wi.h = (1 + wi.wo)/|H| = |H|/2
     jac = Hlen**2 / (2.0 * Hn_c**3)  # dy/dw_i = 1/(4 (wi.h) (n.h)^3)
-    ok = (cos_i > 0) & (Hn > 0) & (jnp.dot(n, wo) > 0)
-    g = sum(weights[l] * _density(t2, sigmas[l], lobe) for l in range(len(sigmas)))
+    cos_o = jnp.dot(n, wo)
+    ok = (cos_i > 0) & (Hn > 0) & (cos_o > 0)
+    cos_h = Hn_c / Hlen
+    g = sum(weights[l] * _density(t2, sigmas[l], lobe) * _microfacet_factor(lobe, cos_i, cos_o, cos_d, cos_h, sigmas[l])
+            for l in range(len(sigmas)))
     return jnp.where(ok, g * jac * _fresnel_factor(cos_d, fcap, fresnel), 0.0)
+
+
+def _microfacet_factor(lobe: str, cos_i, cos_o, cos_d, cos_h, s):
+    """For ``lobe="microfacet"``, :func:`paper_repro.microfacet.factor` at roughness sqrt(2) s (Smith
+    shadowing and the half-vector terms that make the Gaussian density a Beckmann lobe); else 1."""
+    if lobe != "microfacet":
+        return 1.0
+    clip = lambda c: jnp.maximum(c, 1e-6)
+    return microfacet.factor(clip(cos_i), clip(cos_o), clip(cos_d), clip(cos_h), jnp.sqrt(2.0) * s)
 
 
 def _pixel(a_d, a_s, sigma, gamma, n, fcap, area, p, frame, em, nodes, w, rgb, *, lobe, fresnel, do_area_spec):
@@ -531,7 +553,10 @@ def _lobe_task(s_l, n, fcap, p, frame, em, data, u, *, kind, aspect, lobe, fresn
     y = s_l * u  # (N^2, 2)
     x, wi, cos_d, ok = _x_of_y(y, p, n, B, wo, T, t, ns, d)
     ok = ok & (wi[:, 0] * n[0] + wi[:, 1] * n[1] + wi[:, 2] * n[2] > 0) & (cos_d > 0) & (jnp.dot(n, wo) > 0)
-    weight = _density(jnp.sum(y**2, -1), s_l, lobe) * (s_l * h_u) ** 2
+    t2 = jnp.sum(y**2, -1)
+    cos_i = wi[:, 0] * n[0] + wi[:, 1] * n[1] + wi[:, 2] * n[2]
+    shadow = _microfacet_factor(lobe, cos_i, jnp.dot(n, wo), cos_d, jax.lax.rsqrt(1.0 + t2), s_l)
+    weight = _density(t2, s_l, lobe) * shadow * (s_l * h_u) ** 2
     L = _emission(x, x0, d, em)[:, None] * _lobe_light(kind, data, x, jxy, s_l * h_u, aspect)
     val = jnp.where(ok, weight * _fresnel_factor(cos_d, fcap, fresnel), 0.0)
     return jnp.sum(val[:, None] * L, 0)
@@ -630,7 +655,7 @@ def _view_setup(setup: Setup, view) -> Setup:
 
 
 def render_maps(maps, points, setup: Setup, light, emission: MonitorEmission | None = None, view=None,
-                fresnel=True, chunk: int = 512, lobe: str = "blinn", quad: Quadrature = Quadrature(),
+                fresnel=True, chunk: int = 512, lobe: str = "microfacet", quad: Quadrature = Quadrature(),
                 components: bool = False, dtype=jnp.float32):
     r"""Radiance (..., 3) towards the camera of sample points ``points`` (..., 3) with SVBRDF ``maps``,
     lit by ``light`` on the screen of ``setup`` (Eq. 1, Sec. 5.3; see the module doc).
@@ -644,14 +669,14 @@ def render_maps(maps, points, setup: Setup, light, emission: MonitorEmission | N
     ``view``: None (capture camera ``setup.E``), a :class:`Setup` (new screen and camera, e.g. the
     sample turned), or a camera position (3,). ``fresnel``: True (Schlick restored at the new
     geometry), ``"capture"`` (frozen at the capture geometry ``setup.E``, Fig. 10 "without Fresnel"),
-    False (no Fresnel factor). ``lobe``: ``"blinn"`` or ``"gaussian"``. ``components``: return
+    False (no Fresnel factor). ``lobe``: one of :data:`LOBES` (module doc). ``components``: return
     ``{"diffuse", "specular"}`` instead of their sum. Units: radiance relative to the screen's white
     at the emission peak, the model's scale (module doc).
     """
     if fresnel not in (True, False, "capture"):
         raise ValueError(f"fresnel must be True, False or 'capture', got {fresnel!r}")
-    if lobe not in ("blinn", "gaussian"):
-        raise ValueError(f"lobe must be 'blinn' or 'gaussian', got {lobe!r}")
+    if lobe not in LOBES:
+        raise ValueError(f"lobe must be one of {LOBES}, got {lobe!r}")
     if int(chunk) != chunk or chunk < 1:
         raise ValueError(f"chunk must be a positive integer, got {chunk}")
     emission = MonitorEmission() if emission is None else emission

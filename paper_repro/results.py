@@ -23,6 +23,16 @@ import xarray as xr
 from .export.textures import TEXTURES, export_textures  # noqa: F401  (the textures: paper_repro.export)
 from .store import SCHEMA_VERSION, StoreError, header_problems, open_validated
 
+RENDER_LOBES = {"microfacet": "microfacet", "app_c": "gaussian"}
+"""The fit's specular lobe (``FitConfig.lobe``, :data:`paper_repro.model.SPECULAR_LOBES`) -> the
+renderer's lobe that draws its maps as the fit's model saw them (:mod:`paper_repro.render`)."""
+
+
+def render_lobe(ds) -> str:
+    """:data:`RENDER_LOBES` of a result's fit settings (``"microfacet"`` where they name none)."""
+    return RENDER_LOBES[ds.attrs.get("settings", {}).get("lobe", "microfacet")]
+
+
 RESULT_VARIABLES = {
     "a_d": ("y", "x", "channel"),
     "a_s": ("y", "x", "channel"),

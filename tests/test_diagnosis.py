@@ -35,13 +35,13 @@ def test_appendix_b_quadrature_is_the_model_K_and_the_exact_K_is_within_appendix
 
 
 def test_lobe_quadratures_against_the_model():
-    """The linearised lobe's quadrature is the model's App. C spectrum (to 1e-7 of the DC); the exact pull-back
+    """The linearised lobe's quadrature is the model's App. C spectrum (``lobe="app_c"``) (to 1e-7 of the DC); the exact pull-back
     equals it for a near-mirror lobe (sigma 0.004) and departs from it by a few percent for a
     wide one (sigma 0.28, measured 2.8 % of the DC at the centre)."""
     om = patterns.capture_frequencies()
     for sigma, lo, hi in ((0.004, 0.0, 2e-3), (0.28, 3e-3, 0.1)):
         th = _theta(np.full(3, sigma))
-        pre = model.precompute(desktop(), POINTS, EMISSION, om)
+        pre = model.precompute(desktop(), POINTS, EMISSION, om, lobe="app_c")
         S = np.asarray(model.specular_spectrum(jnp.asarray(th[:, 6:]), pre.pixels, pre.frame))
         lin = dg.exact_lobe_spectra(th, desktop(), POINTS, EMISSION, om, "linearised", SMALL)
         assert np.all(np.abs(lin - S).max(-1) / np.abs(S[:, 0]) < 1e-7)

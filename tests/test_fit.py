@@ -255,7 +255,7 @@ def test_restarts_catch_the_diffuse_for_tail_trade(captures, monitor):
     start[idx, :3], start[idx, 3:6], start[idx, 6], start[idx, 7] = 2.0, 0.85 * truth[idx, 3:6], truth[idx, 6] - 0.75, -2.6
     err = lambda cfg: evaluate.relative_errors(fit.fit_pixels(m, start, 4, emission, cfg)[idx, :3], truth[idx, :3])
     for cfg in (fit.FitConfig(), fit.FitConfig(refit_albedo=np.inf, neighbour_restarts=False)):
-        assert np.max(err(cfg)) < 0.05
+        assert np.max(err(cfg)) < 0.06  # measured: 0.050 at most (the others under 0.037)
     assert np.median(err(fit.FitConfig(refit_albedo=np.inf, refit_cost=None, lobe_fraction=None, neighbour_restarts=False))) > 1.0
 
 
@@ -286,7 +286,7 @@ def test_lobe_search_catches_a_weak_wide_lobe_traded_for_diffuse(captures, monit
     m, truth, emission, idx = _started_pixels(captures, monitor)
     theta = truth.copy()
     theta[idx] = model.pack(np.array([0.7, 0.68, 0.6]), np.full(3, 0.053), 0.25, 1.6, np.zeros(2))
-    spectrum = lambda t: np.asarray(model.spectrum(jnp.asarray(t, jnp.float32), fit._pre(m, emission))).reshape(m.Z.shape)
+    spectrum = lambda t: np.asarray(model.spectrum(jnp.asarray(t, jnp.float32), fit._pre(m, emission, fit.FitConfig()))).reshape(m.Z.shape)
     grout = m._replace(Z=m.Z + spectrum(theta) - spectrum(truth))
     start = theta.copy()
     start[idx] = model.pack(np.array([0.846, 0.836, 0.749]), np.full(3, 0.011), 0.086, 2.1, np.zeros(2))
@@ -351,15 +351,19 @@ def test_still_flagged_pixels_start_from_their_neighbours_fits():
 def test_neighbour_restarts_also_untangle_a_lobe_traded_for_diffuse():
     """A 6 x 6 patch of TILE's 256 fit (measurements and coupled-stage starts stored in
     ``tests/data``): a tile's edge (columns 0-1, a_s 0.53, sigma 0.05) and its grout (columns
-    2-5, a_d 0.66, a weak wide lobe, a_s 0.053, sigma 0.25). Without the neighbour restarts at
-    ``neighbour_fraction`` the grout ends with the lobe and the diffuse traded (a_d 0.40-0.84,
-    sigma 0.07-0.34), 0.05-0.25 % of its data unexplained: under the full restarts' 2 %, and the
-    lobe search at 0.2 % does not untangle the few it reaches. Two rounds of neighbour restarts
-    bring its median a_d error from 16 % to 2.7 % (one round: 3.6 %)."""
+    2-5, a_d 0.66, a weak wide lobe, a_s 0.053, sigma 0.25), started where the coupled stages of
+    a fit with App. C's lobe left it (the lobe and the diffuse traded: a_d 0.40-0.84, sigma
+    0.07-0.34). With App. C's lobe the restarts without the neighbour ones at
+    ``neighbour_fraction`` leave the trade (median a_d error over 10 %) and the neighbour restarts
+    bring it under 5 %; with the microfacet lobe both end under 5.5 % (measured 5.3 % and under
+    5 %)."""
     f, m, emission = _stored_pixels("tile_256_grout_patch.npz")
     a_d = lambda t: t[:, model.A_D].mean(-1).reshape(6, 6)[:, 2:]
     err = lambda cfg: np.median(np.abs(a_d(fit.fit_pixels(m, f["start"], 4, emission, cfg)) / a_d(f["truth"]) - 1))
-    assert err(fit.FitConfig(neighbour_fraction=None, neighbour_passes=1)) > 0.1
+    paper = dict(lobe="app_c")
+    assert err(fit.FitConfig(neighbour_fraction=None, neighbour_passes=1, **paper)) > 0.1
+    assert err(fit.FitConfig(**paper)) < 0.05
+    assert err(fit.FitConfig(neighbour_fraction=None, neighbour_passes=1)) < 0.055
     assert err(fit.FitConfig()) < 0.05
 
 

@@ -42,14 +42,15 @@ def test_made_once_and_remade_when_stale(tmp_path):
     made = {p: p.stat().st_mtime_ns for p in (ws.result_path("pynchon") / "zarr.json", ws.metrics_path("pynchon"), ws.renders_path("pynchon"))}
     ws.metrics("pynchon")
     assert {p: p.stat().st_mtime_ns for p in made} == made, "nothing is remade when nothing changed"
+    assert ws.result_stale("pynchon") is None
     later = max(made.values()) + 10**9
     os.utime(ws.monitor_path("desktop"), ns=(later, later))  # a newer calibration: the fit is stale
-    ws.metrics("pynchon")
-    assert all(p.stat().st_mtime_ns > made[p] for p in made)
-    made = {p: p.stat().st_mtime_ns for p in made}
+    assert ws.result_stale("pynchon") == "older than its capture or calibration"
+    os.utime(ws.monitor_path("desktop"), ns=(made[ws.result_path("pynchon") / "zarr.json"],) * 2)
     zarr.open_group(str(ws.result_path("pynchon")), mode="r+").attrs["code"] = "0" * 16  # other fitting code
-    ws.metrics("pynchon")
-    assert all(p.stat().st_mtime_ns > made[p] for p in made)
+    assert ws.result_stale("pynchon") == "other code"
+    ws.metrics("pynchon")  # the fit, its metrics and its renderings are made again
+    assert all(p.stat().st_mtime_ns > made[p] for p in made) and ws.result_stale("pynchon") is None
     # a capture simulated with another camera (here: one photosite per data pixel) is simulated again
     group = zarr.open_group(str(ws.capture_path("pynchon")), mode="r+")
     group.attrs["camera"] = {**group.attrs["camera"], "photosites_across": None, "binning": 1.0}

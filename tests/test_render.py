@@ -40,10 +40,12 @@ def _disk_grid(disk, N):
     return np.stack([X[inside], Y[inside]], -1), (2 * r / N) ** 2
 
 
-def _brute(p, n, disk, N, sigma=None, gamma=None, st=ST, mask=None):
-    """Eq. (1) summed over a fine uniform grid on the disk: Lambert (1/pi) or the Blinn mixture with
-    Schlick's Fresnel (module doc of paper_repro.render), in float64 numpy; ``mask(x)`` restricts the
-    lit area further (a rasterised light)."""
+def _brute(p, n, disk, N, sigma=None, gamma=None, st=ST, mask=None, lobe="microfacet"):
+    """Eq. (1) summed over a fine uniform grid on the disk: Lambert (1/pi) or the two-lobe mixture
+    with Schlick's Fresnel, in float64 numpy; ``lobe="microfacet"``: the simulator's own Beckmann
+    lobes with Smith shadowing (``simulate.brdf.specular_lobe``, an implementation independent of
+    the renderer's), ``"blinn"``: the Blinn mixture (module doc of paper_repro.render). ``mask(x)``
+    restricts the lit area further (a rasterised light)."""
     x, dA = _disk_grid(disk, N)
     if mask is not None:
         x = x[mask(x)]
@@ -56,11 +58,21 @@ def _brute(p, n, disk, N, sigma=None, gamma=None, st=ST, mask=None):
     if sigma is None:
         return np.sum(np.maximum(cos_i, 0) / np.pi * L)
     wo = _unit(st.E - p)
+    c = math.sqrt(2 / (gamma**-2 + gamma**2))
+    widths = (c * sigma / gamma, c * sigma * gamma)
+    if lobe == "microfacet":
+        import jax.numpy as jnp
+
+        from paper_repro.simulate import brdf  # the simulator's lobe as the reference (the renderer never imports it)
+
+        frame = brdf.tangent_frame(jnp.asarray(n, jnp.float64))
+        wo_b = jnp.broadcast_to(jnp.asarray(wo, jnp.float64), wi.shape)
+        f = sum(0.5 * np.asarray(brdf.specular_lobe(jnp.asarray(wi, jnp.float64), wo_b, frame, s), np.float64) for s in widths)
+        return np.sum(f * L)
     H = wi + wo
     Hl, Hn = np.linalg.norm(H, axis=-1), H @ n
     t2 = np.sum((H - Hn[:, None] * n) ** 2, -1) / Hn**2
-    c = math.sqrt(2 / (gamma**-2 + gamma**2))
-    g = sum(0.5 * (s**-2 - 2) / (2 * np.pi) * np.exp(-0.5 * s**-2 * np.log1p(t2)) for s in (c * sigma / gamma, c * sigma * gamma))
+    g = sum(0.5 * (s**-2 - 2) / (2 * np.pi) * np.exp(-0.5 * s**-2 * np.log1p(t2)) for s in widths)
     F = np.asarray(fresnel.schlick(Hl / 2)) / fresnel.F0
     return np.sum(np.where(cos_i > 0, g * F / (2 * Hl * (Hn / Hl) ** 3), 0) * L)
 
@@ -96,6 +108,10 @@ def test_glossy_converges(sigma):
     # the narrow lobe's own grid against a brute-force sum on a fine screen grid (mirror point on the rim)
     ref = _brute(p, n[2], DISKS[0], 1500, sigma, 1.3)
     assert base[2] == pytest.approx(ref, rel=5e-3)
+    # the paper's Blinn lobes by the same quadrature
+    blinn = render.render_maps({k: v[2:3] for k, v in maps.items()}, pts[2:3], ST, DISKS[0], lobe="blinn",
+                               components=True)["specular"][0, 0]
+    assert blinn == pytest.approx(_brute(p, n[2], DISKS[0], 1500, sigma, 1.3, lobe="blinn"), rel=5e-3)
 
 
 def test_lobe_grid_and_light_nodes_agree():

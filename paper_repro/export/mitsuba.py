@@ -48,17 +48,14 @@ folder:
   true view direction. Box pixel filter (a pixel is the mean over its area), ``direct`` integrator
   (the sample is flat: direct light is all of it).
 
-**How exact the mapping is** (the model's BRDF against Mitsuba's): the project's renderer
-(:mod:`paper_repro.render`) evaluates the lobe as :math:`f_s\cos\theta_i = a_s (F/F_0)\,g(y)
-/(4\,(\omega_i\cdot h)(n\cdot h)^3)`, :math:`g` App. C's normalised density in the half-vector
-plane, i.e. :math:`D(h)\,(n\cdot h)/(4\,\omega_o\cdot h)` with :math:`D = g\cos^{-4}\theta_h`
-Beckmann's; a microfacet BSDF has :math:`D\,G/(4\cos\theta_o)`. They agree at the mirror
-direction up to Smith's :math:`G` (about 1 for the narrow lobes at the capture's angles); off it
-they differ by the factor :math:`(n\cdot h)\cos\theta_o/((\omega_o\cdot h)\,G)`, first order in
-the half vector's tilt but odd in it (a highlight's total changes at second order), and large
-far from the mirror direction at grazing views (down to 16-27 dB there, README.md).
-``lobe="gaussian"`` is this Beckmann form, the renderer's default ``lobe="blinn"`` adds Blinn's
-slightly heavier tails. Mitsuba's
+**How exact the mapping is** (the model's BRDF against Mitsuba's): the project's renderer's
+default lobe (:mod:`paper_repro.render`, ``lobe="microfacet"``) is this BSDF's Beckmann lobe,
+:math:`f_s = D\,G\,F/(4\cos\theta_i\cos\theta_o)` per lobe, Smith's :math:`G` by Walter et al.'s
+rational fit (within 0.5 % of the exact one Mitsuba evaluates) and Schlick's :math:`F` against
+the dielectric's (above). ``lobe="gaussian"`` and ``"blinn"`` (App. C's normalised half-vector
+density, without :math:`G` and the half-vector factor) differ from it by
+:math:`(n\cdot h)\cos\theta_o/((\omega_o\cdot h)\,G)`, large far from the mirror direction at
+grazing views. Mitsuba's
 ``normalmap`` is set up as the renderer does (``use_shadowing_function`` and
 ``flip_invalid_normals`` off: nothing where the view or the light is below the shading normal).
 :func:`round_trip` measures the whole: Mitsuba's rendering against the renderer's of the same
@@ -366,7 +363,7 @@ def render_points(path, points, origin, spp: int = 1024, seed: int = 0) -> np.nd
 
 
 def own_rendering(ds, view=None, light=(0.0, 0.0, 0.5), fresnel: str = "dielectric", emission: str = "flat",
-                  lobe: str = "gaussian", supersample: int = 4, black_level: float = 0.0) -> np.ndarray:
+                  lobe: str = "microfacet", supersample: int = 4, black_level: float = 0.0) -> np.ndarray:
     """The project's renderer (:func:`paper_repro.render.render_maps`) of the same maps, camera and
     light as :func:`write_scene` with ``camera="rectified"``, ``filter_type="nearest"`` and width
     N: each pixel the mean over ``supersample`` x ``supersample`` points spread over it (Mitsuba's
@@ -400,7 +397,7 @@ def own_rendering(ds, view=None, light=(0.0, 0.0, 0.5), fresnel: str = "dielectr
 
 
 def round_trip(ds, out_dir, view=None, light=(0.0, 0.0, 0.5), fresnel: str = "dielectric", spp: int = 256,
-               supersample: int = 4, lobe: str = "gaussian", emission: str = "flat", overwrite: bool = True) -> dict:
+               supersample: int = 4, lobe: str = "microfacet", emission: str = "flat", overwrite: bool = True) -> dict:
     """The exported scene (rectified camera at the view's ``E``, nearest texture lookups,
     ``light`` on the view's screen) rendered by Mitsuba against :func:`own_rendering` of the same
     maps: ``{"psnr_db", "mitsuba", "own", "scene"}`` (PSNR over the image, peak = the own

@@ -55,6 +55,8 @@ from dataclasses import dataclass
 import jax.numpy as jnp
 import numpy as np
 
+from ..microfacet import smith_g1
+
 F0 = 0.06
 
 DISTRIBUTIONS = ("beckmann", "ggx")
@@ -240,14 +242,6 @@ def fresnel_conductor(cos_i, eta, k):
     return 0.5 * (rp + rs)
 
 
-def _smith_g1(cos_v, m):
-    """Smith's G1 for a Beckmann surface (rational approximation, Walter et al. 2007)."""
-    cos_v = jnp.clip(cos_v, 1e-6, 1.0)
-    a = cos_v / (m * jnp.sqrt(jnp.maximum(1.0 - cos_v**2, 1e-24)))  # 1 / (m tan theta_v)
-    g = (3.535 * a + 2.181 * a**2) / (1.0 + 2.276 * a + 2.577 * a**2)
-    return jnp.where(a < 1.6, g, 1.0)
-
-
 def smith_g1_ggx(cos_v, alpha):
     r"""Smith's G1 for a GGX surface, exact (Walter et al. 2007, Eq. 34):
     :math:`2 / \big(1 + \sqrt{1 + \alpha^2\tan^2\theta_v}\big)`."""
@@ -295,7 +289,7 @@ def specular_lobe(wi, wo, frame, sigma_l, aniso=1.0, material: Material = DEFAUL
     cos_d = (w[0] * h[0] + w[1] * h[1] + w[2] * h[2]) * jnp.sqrt(inv_len2)  # wi . h
     if material == DEFAULT:  # the original expression, kept term for term
         D = jnp.exp(-((hu / (hn_c * mu)) ** 2 + (hv / (hn_c * mv)) ** 2)) / (jnp.pi * mu * mv * cos_h2**2)
-        G = _smith_g1(cos_i, m) * _smith_g1(cos_o, m)
+        G = smith_g1(cos_i, m) * smith_g1(cos_o, m)
         F = schlick(cos_d) / F0
         val = F * D * G / (4.0 * jnp.maximum(cos_o, 1e-6))
         return jnp.where((cos_i > 0) & (cos_o > 0), val, 0.0)
@@ -305,7 +299,7 @@ def specular_lobe(wi, wo, frame, sigma_l, aniso=1.0, material: Material = DEFAUL
         G = smith_g1_ggx(cos_i, m) * smith_g1_ggx(cos_o, m)
     else:
         D = jnp.exp(-((hu / (hn_c * mu)) ** 2 + (hv / (hn_c * mv)) ** 2)) / (jnp.pi * mu * mv * cos_h2**2)
-        G = _smith_g1(cos_i, m) * _smith_g1(cos_o, m)
+        G = smith_g1(cos_i, m) * smith_g1(cos_o, m)
     val = jnp.where((cos_i > 0) & (cos_o > 0), D * G / (4.0 * jnp.maximum(cos_o, 1e-6)), 0.0)
     if material.fresnel.kind == "none":
         return val
