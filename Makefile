@@ -27,10 +27,14 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)  ## create .venv and install the package with its test extras
 
+# pytest and nbval in PYTEST_WORKERS processes (pytest-xdist), each test file (each notebook) in one
+PYTEST_WORKERS ?= 2
+XDIST := -n $(PYTEST_WORKERS) --dist loadfile
+
 test: $(STAMP)  ## pytest (tests/), then nbval over every notebook on small data it builds in build/nbval
-	$(BIN)/python -m pytest tests
+	$(BIN)/python -m pytest $(XDIST) tests
 	$(NBVAL_ENV) $(BIN)/python -m paper_repro.pipeline
-	$(NBVAL_ENV) $(BIN)/python -m pytest --nbval --nbval-current-env --nbval-sanitize-with notebooks/sanitize.cfg -p no:cacheprovider notebooks
+	$(NBVAL_ENV) $(BIN)/python -m pytest $(XDIST) --nbval --nbval-current-env --nbval-sanitize-with notebooks/sanitize.cfg -p no:cacheprovider notebooks
 
 test-fast: $(STAMP)  ## the unit tests only
 	$(BIN)/python -m pytest -x -q tests

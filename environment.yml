@@ -28,6 +28,7 @@ dependencies:
   - distributed>=2024.6
   - jaxopt>=0.8
   - pytest>=8.0
+  - pytest-xdist>=3.5
   - hypothesis>=6.100
   - pip:
       - OpenEXR>=3.3

@@ -85,7 +85,7 @@ class FitConfig:
     lobe_fraction: float | None = 0.002  # per-pixel stage: search the lobe's shape where more of the data is unexplained
     refit_cost: float | None = 30.0  # per-pixel stage: also restart where the cost exceeds this times the median pixel's
     flat_restarts: bool = True  # per-pixel stage: normal searches around the flat normal for the still flagged (starts far from it)
-    refit_albedo: float = 1.0  # per-pixel stage: search the lobe where a_d exceeds a perfect white diffuser's
+    refit_albedo: float = 1.0  # per-pixel stage: search the lobe where a_d or a_s exceeds a perfect white diffuser's
     neighbour_restarts: bool = True  # per-pixel stage: the still flagged start from their neighbours' fits too
     neighbour_fraction: float | None = 0.0005  # ... and so do those that leave more of the data unexplained
     neighbour_passes: int = 2  # rounds of neighbour restarts (the second starts from the first's fits)
@@ -232,8 +232,9 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
     flagged whose start normal is farther than :data:`FLAT_RESTART_DISTANCE` from flat get the
     two normal searches once more around the flat normal (the sample is near-planar, Sec. 1: where the coupled stages ended a near-mirror
     pixel's normal far off, the truth lies outside the grid around the start). Pixels with a
-    diffuse albedo above ``cfg.refit_albedo`` = 1 in some channel (brighter than a perfect white
-    diffuser in the calibration's units, App. A) get the lobe search and the LM iterations:
+    diffuse or specular albedo above ``cfg.refit_albedo`` = 1 in some channel (brighter than a perfect
+    white diffuser in the calibration's units, App. A; a lobe reflecting more than the light it
+    receives) get the lobe search and the LM iterations:
     there a glossy lobe's tail has been traded for diffuse, at hundreds of times the truth's
     cost yet under 2 % of the data unexplained. So do the other pixels that leave more than
     ``cfg.lobe_fraction`` = 0.2 % unexplained: TILE's grout, a weak wide lobe (a_s 0.05, sigma
@@ -321,7 +322,7 @@ def fit_pixels(m: Measurements, theta, iterations: int, emission: MonitorEmissio
         limit = np.inf if cfg.refit_cost is None else cfg.refit_cost
         costly = lambda: cost > limit * np.median(cost)
         unexplained = lambda: (frac > cfg.refit_fraction) | costly()
-        bright = lambda: th[:, model.A_D].max(-1) > cfg.refit_albedo
+        bright = lambda: np.maximum(th[:, model.A_D].max(-1), th[:, model.A_S].max(-1)) > cfg.refit_albedo
         in_blocks(np.flatnonzero(costly() & (frac <= cfg.refit_fraction)), lm_steps)
         more = np.flatnonzero(frac > cfg.refit_fraction)  # these restart from the first round's fit
         first = th[more], cost[more], frac[more]

@@ -116,10 +116,9 @@ def test_ggx_alpha_is_the_least_squares_fit_of_the_two_gaussian_lobe():
 def test_mitsuba_scene_renders_what_the_project_renderer_does(res, work, tmp_path):
     """The exported scene (rectified camera at a new view's E, the rotated90 view's screen and a
     disk of the simulator's, nearest texture lookups, uniform emission) rendered by Mitsuba at
-    256 spp against render.py's rendering of the same maps (App. C's Gaussian lobes, each pixel
-    the mean of 4 x 4 points): >= 35 dB in each Fresnel mode (measured 36-45 dB; the residual is
-    Mitsuba's noise and the microfacet form's G / (cos theta_o) against the half-vector plane's
-    normalisation, README.md)."""
+    256 spp against render.py's rendering of the same maps (its microfacet lobe, Mitsuba's Beckmann
+    form; each pixel the mean of 4 x 4 points): >= 35 dB in each Fresnel mode (the residual is
+    mostly Mitsuba's noise: 49 dB at 1024 spp for PYNCHON, README.md)."""
     view = view_setups(Setup.from_dict(res.attrs["setup"]))["rotated90"]
     for fresnel in mitsuba.FRESNEL_MODES:
         out = mitsuba.round_trip(res, tmp_path / fresnel, view=view, light=LIGHTS[1], fresnel=fresnel, spp=256)
