@@ -51,7 +51,7 @@ def smith_g1(cos_v, m):
     :math:`a < 1.6`, else 1.
 
     >>> float(smith_g1(1.0, 0.1)), round(float(smith_g1(0.2, 0.5)), 4)
-    (1.0, 0.6043)
+    (1.0, 0.766)
     """
     cos_v = jnp.clip(jnp.asarray(cos_v), 1e-6, 1.0)
     a = cos_v / (m * jnp.sqrt(jnp.maximum(1.0 - cos_v**2, 1e-24)))
