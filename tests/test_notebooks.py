@@ -1,6 +1,7 @@
 """Notebook hygiene: every percent-format source has its executed .ipynb beside it, with the same
 cells (so nbval checks what is reviewed), and saves its figure under its own number."""
 
+import re
 from pathlib import Path
 
 import nbformat
@@ -30,7 +31,8 @@ def test_stored_notebook_matches_its_source(src: Path):
 
 @pytest.mark.parametrize("src", SOURCES, ids=lambda p: p.name)
 def test_notebook_saves_its_figure(src: Path):
-    assert f'figures.save(fig, "{src.name[:3]}' in src.read_text()
+    """Each notebook saves a figure named after its number (``figures.save(FIGURE, "NN_...")``)."""
+    assert re.search(rf'figures\.save\([\w.]+, "{re.escape(src.name[:3])}', src.read_text())
 
 
 METHOD = [p for p in SOURCES if p.name.startswith("m")]
