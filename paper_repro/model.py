@@ -83,16 +83,16 @@ def tangent_normal(n_x, n_y):
 
 
 SPECULAR_LOBES = {"microfacet": 1.0, "app_c": 0.0}
-"""The specular lobes the model can predict, by name, with their tilt strength
-(:func:`paper_repro.specular.screen_lobes`): ``"app_c"`` is the paper's (App. C's normalised
-half-vector Gaussians, linearised onto the screen); ``"microfacet"`` (this project's default) adds
-the first order of the Beckmann microfacet lobe's shadowing and half-vector factors
-(:mod:`paper_repro.microfacet`), the lobe that :mod:`paper_repro.render` and the exported
-renderer scenes draw."""
+"""The specular lobes the model can predict, by name, with the switch that
+:func:`paper_repro.microfacet.corrected_product` takes: ``"app_c"`` (0) is the paper's (App. C's
+normalised half-vector Gaussians, linearised onto the screen); ``"microfacet"`` (1, this project's
+default) replaces each lobe's product with :math:`N_{WE}` by the Gaussian with the moments of the
+Beckmann microfacet lobe times :math:`N_{WE}` (:mod:`paper_repro.microfacet`), the lobe that
+:mod:`paper_repro.render` and the exported renderer scenes draw."""
 
 
 def lobe_strength(lobe: str) -> float:
-    """The tilt strength of a lobe name of :data:`SPECULAR_LOBES`; ``ValueError`` for another name."""
+    """The switch (0 or 1) of a lobe name of :data:`SPECULAR_LOBES`; ``ValueError`` for another name."""
     if lobe not in SPECULAR_LOBES:
         raise ValueError(f"specular lobe must be one of {tuple(SPECULAR_LOBES)}, got {lobe!r}")
     return SPECULAR_LOBES[lobe]
@@ -100,7 +100,7 @@ def lobe_strength(lobe: str) -> float:
 
 class ScreenFrame(NamedTuple):
     """Capture-wide constants: screen frame T, origin t, front normal n_s, frequencies (F, 2), and the
-    specular lobe's tilt strength (:data:`SPECULAR_LOBES`, a traced scalar)."""
+    specular lobe's switch (:data:`SPECULAR_LOBES`, a traced scalar)."""
 
     T: Float[Array, "3 2"]
     t: Float[Array, "3"]
@@ -345,7 +345,7 @@ def primal_terms(x, theta, p, setup: Setup, emission: MonitorEmission | None = N
     ND = G.evaluate(diffuse.inverse_distance4(x0, d), x[..., None, :])  # (..., 3)
     lobes, hits = specular.screen_lobes(p, n, omega_o, sigma, gamma, T, t, ns)
     NS = G.evaluate(lobes, x[..., None, :])  # (..., 2)
-    if lobe_strength(lobe):  # the microfacet lobe, tilted about its product with N_WE (paper_repro.microfacet)
+    if lobe_strength(lobe):  # the microfacet lobe's moments times N_WE (paper_repro.microfacet)
         we_g = G.product(patterns.window_gaussian(setup.aspect), emission.gaussian(x0, d))
         log_c, m, S = G.log_product(lobes, G.expand(we_g))
         widths = jnp.stack(specular.kurtosis_widths(sigma, gamma), axis=-1)
