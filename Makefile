@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed
 SIZE    ?= 128
 SAMPLES := paper paper_laptop mix pynchon eco crumpled tile bluebook brushed towel satin plastic copper layered
 
-# the small workspace of make test's notebooks: paper_repro.notebooks.NBVAL_ENV under this directory
+# the small workspace of make test's notebooks: paper_repro.figures.notebooks.NBVAL_ENV under this directory
 # (tests/test_packaging.py keeps the two equal). Absolute, since nbval's kernels run in notebooks/.
 NBVAL_ENV := PAPER_REPRO_SIZE=32 PAPER_REPRO_DATA=$(CURDIR)/build/nbval/data PAPER_REPRO_RESULTS=$(CURDIR)/build/nbval/results PAPER_REPRO_FIGURES=$(CURDIR)/build/nbval/figures
 
@@ -41,11 +41,11 @@ test-fast: $(STAMP)  ## the unit tests only
 
 figures: $(STAMP)  ## simulate, calibrate, fit and render at SIZE (default 128), then run every notebook, writing figures/
 	PAPER_REPRO_SIZE=$(SIZE) $(BIN)/python -m paper_repro.pipeline
-	PAPER_REPRO_SIZE=$(SIZE) $(BIN)/python -m paper_repro.notebooks
+	PAPER_REPRO_SIZE=$(SIZE) $(BIN)/python -m paper_repro.figures.notebooks
 
 notebooks: $(STAMP)  ## refresh the outputs nbval compares (notebooks/*.ipynb, run on the small workspace)
 	$(NBVAL_ENV) $(BIN)/python -m paper_repro.pipeline
-	$(BIN)/python -m paper_repro.notebooks --reference
+	$(BIN)/python -m paper_repro.figures.notebooks --reference
 
 # extra options for make lab (e.g. LAB_ARGS="--no-browser --port 8899"); as root (containers), Jupyter
 # refuses to start without --allow-root

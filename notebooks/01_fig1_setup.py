@@ -23,8 +23,8 @@ import numpy as np
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from paper_repro import figures, render
+from paper_repro.model.setup import desktop
 from paper_repro.pipeline import Workspace
-from paper_repro.setup import desktop
 
 setup = desktop()
 ws = Workspace.from_env()

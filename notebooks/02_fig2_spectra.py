@@ -15,15 +15,16 @@
 # line through the specular peak (Eq. 9), each with its own vertical scale.
 #
 # The four points are picked from the ground-truth maps of the MIX sample by rule
-# (`paper_repro.pixel.select_points`): P1 moderate gloss on a diffuse base, P2 the most diffuse,
+# (`paper_repro.figures.pixel.select_points`): P1 moderate gloss on a diffuse base, P2 the most diffuse,
 # P3 dull gloss, P4 the sharpest highlight.
 
 # %%
 import matplotlib.pyplot as plt
 import numpy as np
 
-from paper_repro import figures, pixel
-from paper_repro.fit import sample_points, setup_of
+from paper_repro import figures
+from paper_repro.capture.readers import sample_points, setup_of
+from paper_repro.figures import pixel, pixel_plots
 from paper_repro.pipeline import Workspace
 from paper_repro.render import to_srgb
 
@@ -59,7 +60,7 @@ for col, (name, (y, x)) in enumerate(chosen.items(), start=1):
     data = pixel.data_slice(ds, y, x, "x")
     fit = pixel.model_slice(theta, points[y, x], setup, emission)
     top, bottom = fig.add_subplot(gs[0, col]), fig.add_subplot(gs[1, col])
-    pixel.plot_spectrum(top, data, fit, floor, title=f"{name}: {pixel.POINT_NAMES[name]}")
+    pixel_plots.plot_spectrum(top, data, fit, floor, title=f"{name}: {pixel.POINT_NAMES[name]}")
     xstar = pixel.lobe_peak(theta, points[y, x], setup)
     x1, f, dif, spec = pixel.primal_line(theta, points[y, x], setup, emission, x2=xstar[1])
     bottom.plot(x1, f.mean(-1), "C3", lw=1.8, label="$f_0$ (fit)")

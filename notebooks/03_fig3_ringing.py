@@ -25,8 +25,9 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
-from paper_repro import figures, pixel
-from paper_repro.fit import measurements, sample_points, setup_of
+from paper_repro import figures
+from paper_repro.capture.readers import measurements, sample_points, setup_of
+from paper_repro.figures import pixel
 from paper_repro.pipeline import Workspace
 
 ws = Workspace.from_env()

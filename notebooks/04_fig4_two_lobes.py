@@ -18,8 +18,10 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
-from paper_repro import figures, lm, model, pixel
-from paper_repro.fit import sample_points, setup_of
+from paper_repro import figures, model
+from paper_repro.capture.readers import sample_points, setup_of
+from paper_repro.figures import pixel
+from paper_repro.fit import lm
 from paper_repro.pipeline import Workspace
 
 ws = Workspace.from_env()

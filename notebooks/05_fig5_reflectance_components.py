@@ -15,10 +15,11 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
-from paper_repro import figures, model, specular
-from paper_repro.emission import MonitorEmission
-from paper_repro.patterns import window
-from paper_repro.setup import desktop
+from paper_repro import figures, model
+from paper_repro.model import specular
+from paper_repro.model.emission import MonitorEmission
+from paper_repro.model.patterns import window
+from paper_repro.model.setup import desktop
 
 setup = desktop()
 emission = MonitorEmission()

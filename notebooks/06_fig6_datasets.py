@@ -17,9 +17,10 @@
 # %%
 import numpy as np
 
-from paper_repro import figures, panels
+from paper_repro import figures
+from paper_repro.capture.store import PHOTO_KINDS
+from paper_repro.figures import panels
 from paper_repro.pipeline import SAMPLES, Workspace
-from paper_repro.store import PHOTO_KINDS
 
 ws = Workspace.from_env()
 captures = {name: ws.capture(name) for name in SAMPLES}

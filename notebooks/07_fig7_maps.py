@@ -16,7 +16,8 @@
 # %%
 import matplotlib.pyplot as plt
 
-from paper_repro import figures, panels
+from paper_repro import figures
+from paper_repro.figures import panels
 from paper_repro.pipeline import SAMPLES, Workspace
 
 ws = Workspace.from_env()

@@ -15,7 +15,9 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
-from paper_repro import figures, panels, setup
+from paper_repro import figures
+from paper_repro.figures import panels
+from paper_repro.model import setup
 from paper_repro.pipeline import CALIBRATION, Workspace
 from paper_repro.simulate.display import Display
 

@@ -14,7 +14,8 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
-from paper_repro import diffuse, figures
+from paper_repro import figures
+from paper_repro.model import diffuse
 
 alpha, s = diffuse.fit_prototype()
 paper_alpha, paper_s = np.array(diffuse.APPENDIX_B_ALPHA), np.array(diffuse.APPENDIX_B_S)

@@ -3,7 +3,7 @@
 #
 # ## What you will see
 #
-# One figure of a dataset (`paper_repro.explorer.Explorer`), drawn first for a fixed pixel, then
+# One figure of a dataset (`paper_repro.figures.explorer.Explorer`), drawn first for a fixed pixel, then
 # with controls:
 #
 # * top left, **the spectrum over the image at one frequency** $\omega = k d$ (Eq. 5): the
@@ -33,7 +33,7 @@
 import numpy as np
 
 from paper_repro import figures
-from paper_repro.explorer import Explorer
+from paper_repro.figures.explorer import Explorer
 from paper_repro.pipeline import Workspace
 
 ws = Workspace.from_env()

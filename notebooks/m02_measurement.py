@@ -21,7 +21,9 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
-from paper_repro import figures, panels, patterns, pixel, walkthrough
+from paper_repro import figures
+from paper_repro.figures import panels, pixel, pixel_plots, walkthrough
+from paper_repro.model import patterns
 from paper_repro.pipeline import Workspace
 
 ws = Workspace.from_env()
@@ -133,13 +135,13 @@ for name, sel in (("fitted", ~held), ("held-out", held)):
     print(f"P1 (row {y}, column {x}): relative residual on the {name} frequencies {walkthrough.relative_rms(pred[sel], Zp[sel]):.1%}")
 
 # %% [markdown]
-# The explorer's view of the pixel (`pixel.draw_pixel`): top, its data along both frequency axes
+# The explorer's view of the pixel (`pixel_plots.draw_pixel`): top, its data along both frequency axes
 # (black fitted, grey held out) with the model (red; diffuse and specular parts dashed) and the
 # fitted lobe $f_0$ on the screen; bottom, the fitted maps with the pixel marked.
 
 # %%
 fig = plt.figure(figsize=(17, 7.5), constrained_layout=True)
-pixel.draw_pixel(fig, ds, res, emission, y, x, name="P1")
+pixel_plots.draw_pixel(fig, ds, res, emission, y, x, name="P1")
 figures.save(fig, "m02_pixel_spectrum")
 
 # %% [markdown]

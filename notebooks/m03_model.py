@@ -36,9 +36,11 @@ jax.config.update("jax_enable_x64", True)  # the quadrature comparison below in 
 import matplotlib.pyplot as plt
 import numpy as np
 
-from paper_repro import diffuse, figures, model, patterns, quadrature, walkthrough
-from paper_repro.emission import MonitorEmission
-from paper_repro.setup import desktop
+from paper_repro import figures, model
+from paper_repro.figures import walkthrough
+from paper_repro.model import diffuse, patterns, quadrature
+from paper_repro.model.emission import MonitorEmission
+from paper_repro.model.setup import desktop
 
 setup, emission = desktop(), MonitorEmission()
 p = np.array([0.3, -0.2, 0.0])  # a point right of and below the sample centre

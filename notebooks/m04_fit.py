@@ -17,7 +17,7 @@
 # coupled stages at 32, 64 and 128 pixels with smoothness priors, each started from the previous
 # one upsampled, then an independent per-pixel stage at 512 and a last upsampling to the data
 # resolution. `paper_repro.fit.reconstruct` runs all of it; here the same functions are called one
-# at a time, on MIX at 64 x 64 pixels (the capture block-averaged, `fit.downsample`, where the
+# at a time, on MIX at 64 x 64 pixels (the capture block-averaged, `readers.downsample`, where the
 # workspace is larger; its own size where it is smaller): one coupled stage at half that width,
 # the upsampling, the per-pixel stage.
 
@@ -26,16 +26,18 @@ import time
 
 import numpy as np
 
-from paper_repro import figures, fit, panels, walkthrough
+from paper_repro import figures, fit
+from paper_repro.capture import readers
+from paper_repro.figures import panels, walkthrough
 from paper_repro.pipeline import Workspace
 
 ws = Workspace.from_env()
 ds, emission, cfg = ws.capture("mix"), ws.monitor(ws.screen("mix")), fit.FitConfig()
 N = ds.sizes["y"]
 W = 64 if N >= 64 and N % 64 == 0 else N  # the fitted resolution
-m = fit.downsample(fit.measurements(ds), W)  # block means of the spectra: what a W x W camera measures
+m = readers.downsample(readers.measurements(ds), W)  # block means of the spectra: what a W x W camera measures
 w = W // 2  # the coupled stage's width
-lo, truth = fit.downsample(m, w), walkthrough.truth_at(ds, W)
+lo, truth = readers.downsample(m, w), walkthrough.truth_at(ds, W)
 print(f"capture {N} x {N}, fitted at {W} x {W}: coupled stage at {w} x {w}, per-pixel stage at {W} x {W}; {m.Z.shape[2]} frequencies")
 
 # %% [markdown]

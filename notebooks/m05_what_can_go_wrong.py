@@ -27,7 +27,9 @@ import time
 import matplotlib.pyplot as plt
 import numpy as np
 
-from paper_repro import figures, fit, pixel, walkthrough
+from paper_repro import figures, fit
+from paper_repro.capture import readers
+from paper_repro.figures import pixel, pixel_plots, walkthrough
 from paper_repro.pipeline import Workspace
 
 ws = Workspace.from_env()
@@ -48,7 +50,7 @@ cfg = fit.FitConfig()
 u = {}
 for name in ("mix", "brushed", "towel"):
     ds = ws.capture(name)
-    u[name] = walkthrough.unexplained(fit.measurements(ds), ws.result(name).theta.values.reshape(-1, 10), ws.monitor(ws.screen(name)))
+    u[name] = walkthrough.unexplained(readers.measurements(ds), ws.result(name).theta.values.reshape(-1, 10), ws.monitor(ws.screen(name)))
     print(f"{name:>8}: unexplained fraction median {100 * np.median(u[name]):.2g} %, largest {100 * u[name].max():.2g} %; "
           f"pixels above 2 %: {(u[name] > 0.02).mean():.0%}")
 
@@ -76,10 +78,10 @@ print(f"pixel (row {y}, column {x}): true lobe widths {s * k:.3f} and {s / k:.4f
 
 # %%
 fig, axes = plt.subplots(1, 3, figsize=(15, 4), constrained_layout=True)
-theta, point = res.theta.values[y, x].astype(np.float64), fit.sample_points(ds)[y, x]
+theta, point = res.theta.values[y, x].astype(np.float64), readers.sample_points(ds)[y, x]
 for ax, axis in zip(axes[:2], ("x", "y")):
-    fitted = pixel.model_slice(theta, point, fit.setup_of(ds), emission, axis=axis)
-    pixel.plot_spectrum(ax, pixel.data_slice(ds, y, x, axis), fitted, pixel.noise_floor(ds), axis=axis, title=f"BRUSHED: spectrum along $\\omega_{axis}$")
+    fitted = pixel.model_slice(theta, point, readers.setup_of(ds), emission, axis=axis)
+    pixel_plots.plot_spectrum(ax, pixel.data_slice(ds, y, x, axis), fitted, pixel.noise_floor(ds), axis=axis, title=f"BRUSHED: spectrum along $\\omega_{axis}$")
 axes[0].legend(fontsize=7, loc="lower left")
 im = axes[2].imshow(u["brushed"], cmap="magma", vmin=0)
 axes[2].plot(x, y, "s", mfc="none", mec="c", ms=8)
@@ -105,7 +107,7 @@ figures.save(fig, "m05_brushed")
 ds, emission = ws.capture("mix"), ws.monitor(ws.screen("mix"))
 N = ds.sizes["y"]
 W = 64 if N >= 64 and N % 64 == 0 else N  # as in m04
-m, truth = fit.downsample(fit.measurements(ds), W), walkthrough.truth_at(ds, W)
+m, truth = readers.downsample(readers.measurements(ds), W), walkthrough.truth_at(ds, W)
 start = walkthrough.coupled_start(m, emission, cfg)
 print(f"MIX at {W} x {W}: start from the coupled stages {fit.stage_plan(W, cfg)[0]} (width, iterations)")
 
@@ -143,7 +145,7 @@ y, x = np.unravel_index(np.argmax(frac["no restarts (LM only)"]), stuck.shape)
 fig, axes = plt.subplots(1, 3, figsize=(15, 4), constrained_layout=True)
 for ax, name in zip(axes[:2], ("no restarts (LM only)", "default restarts")):
     th = fits[name].reshape(W, W, -1)[y, x].astype(np.float64)
-    pixel.plot_spectrum(ax, walkthrough.data_slice_of(m, y, x), pixel.model_slice(th, m.points[y, x], m.setup, emission), title=f"{name}: {frac[name][y, x]:.1%} unexplained")
+    pixel_plots.plot_spectrum(ax, walkthrough.data_slice_of(m, y, x), pixel.model_slice(th, m.points[y, x], m.setup, emission), title=f"{name}: {frac[name][y, x]:.1%} unexplained")
 axes[0].legend(fontsize=7, loc="lower left")
 axes[2].imshow(np.log10(np.maximum(frac["no restarts (LM only)"], 1e-6)), cmap="magma")
 axes[2].plot(x, y, "s", mfc="none", mec="c", ms=8)

@@ -11,14 +11,12 @@ exact dielectric and conductor Fresnel, unequal lobes), next to the two floors o
   a new view).
 
 ``python -m paper_repro.accuracy --size 256 --out figures/accuracy_256.json`` (``make accuracy``):
-about 30 minutes at 256 on this 2-core CPU (31 min measured beside other jobs), the captures
-simulated first where missing, plus the four material samples. Each number is compared with its goal (:data:`GOALS`) in
+the captures simulated first where missing, then the six datasets and the four material samples
+fitted and scored (its run time is in the report). Each number is compared with its goal (:data:`GOALS`) in
 the printed table. The goals are set for the six datasets; the material samples' rows are
 marked against the same numbers to show how far a fit of the model gets on reflectance it does
 not model (``copper`` has no diffuse albedo, so its relative a_d error has no scale; ``plastic``'s
-a_s of 0.04 is below :data:`paper_repro.evaluate.SPECULAR_VISIBLE`, so it has no a_s error). They
-add four fits to the run's time (not timed at 256).
-"""
+a_s of 0.04 is below :data:`paper_repro.evaluate.SPECULAR_VISIBLE`, so it has no a_s error). """
 
 from __future__ import annotations
 

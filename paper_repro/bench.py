@@ -35,8 +35,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import model, patterns, quadrature
-from .setup import SampleGrid, desktop
+from . import model
+from .fit import initial, lm
+from .model import patterns, quadrature
+from .model.emission import MonitorEmission
+from .model.setup import SampleGrid, desktop
 
 
 def _best_time(fn, repeat: int) -> float:
@@ -79,10 +82,10 @@ def bench_model(size: int, chunk: int, repeat: int) -> dict:
     @jax.jit
     def autodiff_jacobian(th, pre):  # the alternative: forward-mode AD through the whole spectrum
         def per_pixel(q, pix):
-            out = jnp.stack(model._geometric_spectra(q, pix, pre.frame))
+            out = jnp.stack(model.geometric_spectra(q, pix, pre.frame))
             return out, out
 
-        return jax.vmap(jax.jacfwd(per_pixel, has_aux=True))(th[:, 6:], pre.pixels)
+        return jax.vmap(jax.jacfwd(per_pixel, has_aux=True))(th[:, model.Q], pre.pixels)
 
     out = {
         "pixels": n,
@@ -157,8 +160,6 @@ def bench_simulate(sample: str, size: int, keep: Path | None = None) -> dict:
 
 def _lm_problem(P: int, seed: int = 5):
     """Model-generated spectra with camera-like noise for P pixels, App. D's guess, the data and priors."""
-    from . import initial, lm
-    from .emission import MonitorEmission
 
     rng = np.random.default_rng(seed)
     pts = np.c_[rng.uniform(-0.5, 0.5, (P, 2)), np.zeros(P)]
@@ -173,7 +174,7 @@ def _lm_problem(P: int, seed: int = 5):
 
 def bench_lm(P: int = 4096, steps=(4, 8, 16), repeat: int = 2) -> dict:
     """The per-pixel LM stage on one problem (model-generated data with noise, App. D's start):
-    the in-house batched step (:func:`paper_repro.lm.lm_pixels`), optimistix's and jaxopt's
+    the in-house batched step (:func:`paper_repro.fit.lm.lm_pixels`), optimistix's and jaxopt's
     Levenberg-Marquardt vmapped over pixels, each with the same residual (data x 160 and App. E's
     point priors) and the same iteration budgets. Reported: time, median final cost, and the
     share of pixels within 1% of the best cost any solver found."""
@@ -181,7 +182,6 @@ def bench_lm(P: int = 4096, steps=(4, 8, 16), repeat: int = 2) -> dict:
 
     import optimistix as optx
 
-    from . import lm
 
     pre, data, pri, theta0, _ = _lm_problem(P)
     sw = jnp.sqrt(data.w)
@@ -190,7 +190,7 @@ def bench_lm(P: int = 4096, steps=(4, 8, 16), repeat: int = 2) -> dict:
     def residual(th, args):
         pix, Z, s = args
         pre1 = model.Precomputed(jax.tree.map(lambda v: v[None], pix), pre.frame)
-        r = (model._spectrum(th[None], pre1)[0] - Z) * s
+        r = (model.spectrum(th[None], pre1, check=False)[0] - Z) * s
         return jnp.concatenate([r.real.ravel(), r.imag.ravel(), (th - pri.mu) * sq])
 
     args = (pre.pixels, data.Z, sw)

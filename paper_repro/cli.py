@@ -8,7 +8,7 @@ Subcommands:
   bit-packed ``.npz``.
 * ``paper-repro simulate NAME --size N --out STORE``: a simulated capture (:mod:`paper_repro.simulate`).
 * ``paper-repro import PHOTO_DIR --geometry FILE.yaml --out STORE``: a real capture
-  (:mod:`paper_repro.capture_io`); ``paper-repro export-photos STORE --out DIR`` the reverse.
+  (:mod:`paper_repro.capture.photo_io`); ``paper-repro export-photos STORE --out DIR`` the reverse.
 * ``paper-repro calibrate PAPER_STORE --out monitor.json``: the monitor calibration (App. A);
 * ``paper-repro calibrate --photo PHOTO.exr --aspect A --meters-per-unit M --out geometry.yaml``:
   the geometric calibration (App. A), the ``setup`` for ``paper-repro import``;
@@ -29,6 +29,10 @@ command itself writes (a store of its kind, its own kind of file, its own files 
 never one of its inputs. A :class:`~paper_repro.errors.UserError` or an OSError of the user's
 environment (permissions, a full disk) prints one ``error: ...`` line and exits with status 2;
 Ctrl-C exits with status 130 at once; any other exception is a bug and keeps its traceback.
+
+One module: the parser and one short handler per subcommand, each handler calling the library
+(the work itself lives in the stage packages); the handlers import lazily, so that ``--help`` and
+the argument checks answer before JAX loads.
 """
 
 from __future__ import annotations
@@ -84,7 +88,7 @@ def output(out, kind: str, overwrite: bool, inputs=()) -> Path:
     there (a store or file of ``kind``, a folder for the folder kinds ``patterns``, ``photos`` and
     ``textures``, whose own files the command checks); its folder exists (made if missing) and is
     writable. Raises :class:`UserError`."""
-    from .store import check_replaceable
+    from .capture.store import check_replaceable
 
     out = Path(out)
     target = out.resolve()
@@ -120,8 +124,8 @@ def _patterns(args) -> int:
     from PIL import Image
     from tqdm import tqdm
 
-    from .emission import binary_frames
-    from .patterns import capture_frequencies, capture_plan, held_out_frequencies, pattern_image
+    from .model.emission import binary_frames
+    from .model.patterns import capture_frequencies, capture_plan, held_out_frequencies, pattern_image
 
     if args.width < 16 or args.height < 16:
         raise UserError(f"screen size {args.width}x{args.height} is too small (--width and --height must be >= 16 pixels)")
@@ -177,8 +181,8 @@ def _simulate(args) -> int:
 
 
 def _import(args) -> int:
-    from .capture_io import import_capture
-    from .store import write
+    from .capture.photo_io import import_capture
+    from .capture.store import write
 
     out = output(args.out, "capture", args.overwrite, inputs=(args.photo_dir, args.geometry))
     ds = import_capture(args.photo_dir, args.geometry, clip_level=args.clip_level, check_linear=not args.skip_linearity_check)
@@ -190,8 +194,8 @@ def _import(args) -> int:
 
 
 def _export_photos(args) -> int:
-    from .capture_io import export_capture
-    from .store import open_capture
+    from .capture.photo_io import export_capture
+    from .capture.store import open_capture
 
     out = output(args.out, "photos", args.overwrite, inputs=(args.store,))
     export_capture(open_capture(args.store), out, overwrite=args.overwrite)
@@ -200,7 +204,7 @@ def _export_photos(args) -> int:
 
 
 def _data_verify(args) -> int:
-    from .manifest import verify
+    from .capture.manifest import verify
 
     problems = verify(args.manifest, args.data, args.size)
     for p in problems:
@@ -211,7 +215,7 @@ def _data_verify(args) -> int:
 
 
 def _data_summarize(args) -> int:
-    from .manifest import update
+    from .capture.manifest import update
 
     update(args.manifest, args.data, args.size)
     print(f"updated {args.manifest}")
@@ -224,7 +228,7 @@ def _calibrate(args) -> int:
     if args.photo is not None:
         return _calibrate_geometry(args)
     from .calibration import calibrate_monitor, save_emission
-    from .store import open_capture
+    from .capture.store import open_capture
 
     if not args.reference_albedo > 0:
         raise UserError(f"--reference-albedo must be > 0, got {args.reference_albedo}")
@@ -241,9 +245,9 @@ def _calibrate_geometry(args) -> int:
     """App. A's geometric calibration from one perspective photo -> the ``setup`` of a geometry YAML."""
     import yaml
 
-    from .capture_io import read_photo
-    from .geometry_calibration import calibrate_geometry
-    from .simulate.calibration_photo import CalibrationTarget, PinholeCamera
+    from .calibration.geometry import calibrate_geometry
+    from .calibration.target import CalibrationTarget, PinholeCamera
+    from .capture.photo_io import read_photo
 
     if args.aspect is None or args.meters_per_unit is None:
         raise UserError("calibrate --photo needs the screen's --aspect (width / height) and --meters-per-unit (width in metres / 2 pi)")
@@ -266,9 +270,9 @@ def _calibrate_geometry(args) -> int:
 
 def _fit(args) -> int:
     from .calibration import check_screen, load_emission
+    from .capture.store import open_capture
     from .fit import FitConfig, reconstruct, stage_plan
-    from .results import valid_map
-    from .store import open_capture
+    from .fit.results import valid_map
 
     _positive("--per-pixel-size", args.per_pixel_size)
     out = output(args.out, "result", args.overwrite, inputs=(args.store, args.monitor))
@@ -309,7 +313,7 @@ def _connect(address: str):
 
 def _evaluate(args) -> int:
     from . import evaluate
-    from .results import open_result
+    from .fit.results import open_result
 
     metrics = evaluate.evaluate(open_result(args.result), evaluate.load_truth(args.truth), relight=not args.no_relight)
     print(json.dumps(metrics, indent=1))
@@ -319,7 +323,7 @@ def _evaluate(args) -> int:
 def _export(args) -> int:
     from .export import gltf, mitsuba
     from .export.textures import export_textures
-    from .results import open_result
+    from .fit.results import open_result
 
     out = output(args.out, "textures", args.overwrite, inputs=(args.result,))
     mitsuba_only = {"--fresnel": args.fresnel, "--camera": args.camera, "--disk": args.disk, "--black-level": args.black_level,
@@ -381,11 +385,11 @@ restored at the new geometry; none (the normal-incidence a_s as is); the capture
 
 def _relight(args) -> int:
     from . import render
-    from .capture_io import read_photo
-    from .emission import MonitorEmission
+    from .capture.photo_io import read_photo
+    from .capture.readers import sample_points, setup_of
     from .export.textures import write_exr
-    from .fit import sample_points, setup_of
-    from .results import open_result, render_lobe, valid_map
+    from .fit.results import open_result, render_lobe, valid_map
+    from .model.emission import MonitorEmission
 
     if not (0 <= args.black_level < 1) or args.ambient < 0:
         raise UserError("--black-level must be in [0, 1) and --ambient >= 0")
@@ -435,7 +439,7 @@ ENVIRONMENT_ERRORS = (errno.EACCES, errno.EPERM, errno.EROFS, errno.ENOSPC, errn
 def _parser() -> argparse.ArgumentParser:
     from importlib.metadata import PackageNotFoundError, version
 
-    from .patterns import CALIBRATION_SQUARE
+    from .model.patterns import CALIBRATION_SQUARE
     from .simulate.samples import GENERATORS
 
     try:
@@ -465,7 +469,7 @@ def _parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_simulate)
     i = sub.add_parser("import", help="import a real capture: a folder of linear EXR / 16-bit TIFF photos and a geometry YAML")
     i.add_argument("photo_dir", help="folder of photos named like the patterns (w+040+000_k1.exr, window.exr, black.exr, ...)")
-    i.add_argument("--geometry", required=True, help="geometry YAML (format: paper_repro.capture_io)")
+    i.add_argument("--geometry", required=True, help="geometry YAML (format: paper_repro.capture.photo_io)")
     i.add_argument("--out", required=True, help="output capture store")
     i.add_argument("--clip-level", type=float, default=None,
                    help="photo value at which the camera saturates (default: a 16-bit TIFF's maximum; none for float EXR)")

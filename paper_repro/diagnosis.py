@@ -44,6 +44,9 @@ with ``a_d`` held at ``(1 + t) a_d^*`` and everything else refitted.
 needs (captures of ``eco``, ``crumpled``, ``mix`` and :func:`weak_wide_sample`, their quiet and
 Fresnel-free versions) into ``build/diagnosis``, runs every row, writes the JSON and prints a
 markdown table.
+
+One module: a single experiment (``python -m paper_repro.diagnosis``), its quadratures of the
+exact terms, the per-pixel fits with one approximation removed and the table they make.
 """
 
 from __future__ import annotations
@@ -62,8 +65,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import blocks, evaluate, fit, fresnel, lm, model
-from . import gaussians as G
+from . import evaluate, fit, model
+from .capture import readers
+from .capture.store import open_capture
+from .fit import lm
+from .model import blocks, diffuse, fresnel, gaussians as G, patterns, specular
+from .pipeline import Workspace
+from .simulate import brdf, samples
+from .simulate.camera import Camera
+from .simulate.capture import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -112,7 +122,6 @@ def weak_wide_sample(n: int, seed: int = 0):
     """A weak, wide lobe everywhere on ECO's relief and diffuse maps (:func:`paper_repro.simulate.samples.eco`):
     a_s from 0.03 (bottom) to 0.05 (top), sigma from 0.15 (left) to 0.27 (right), gamma 1.3, the
     simulator's default reflectance family (Beckmann, Schlick F0 = 0.06)."""
-    from .simulate import samples
 
     s = samples.eco(n, seed)
     u = (np.arange(n) + 0.5) / n * 2 - 1
@@ -124,7 +133,6 @@ def weak_wide_sample(n: int, seed: int = 0):
 
 def fresnel_free(generator):
     """A sample generator whose samples reflect with F = 1 (:class:`paper_repro.simulate.brdf.Fresnel` ``"none"``)."""
-    from .simulate import brdf
 
     def make(n, seed=0):
         return dataclasses.replace(generator(n, seed), material=brdf.Material(fresnel=brdf.Fresnel.none()))
@@ -134,7 +142,6 @@ def fresnel_free(generator):
 
 def simulator_has_fresnel_switch() -> bool:
     """Whether the simulator offers a per-sample Fresnel mode (``Sample.material``)."""
-    from .simulate import brdf, samples
 
     return hasattr(brdf, "Material") and hasattr(brdf, "Fresnel") and "material" in {f.name for f in dataclasses.fields(samples.Sample)}
 
@@ -142,7 +149,6 @@ def simulator_has_fresnel_switch() -> bool:
 @contextlib.contextmanager
 def registered(name: str, generator):
     """The simulator's sample table with ``generator`` under ``name`` for the duration."""
-    from .simulate import samples
 
     old = samples.GENERATORS.get(name)
     samples.GENERATORS[name] = generator
@@ -158,7 +164,6 @@ def registered(name: str, generator):
 def quiet_camera():
     """The simulator's camera without noise: shot and read noise and the 14-bit quantisation made
     negligible (full well 1e12 electrons, no read noise, 24 bits); same exposure scale."""
-    from .simulate.camera import Camera
 
     return Camera(full_well=1e12, read_noise=0.0, bits=24)
 
@@ -166,10 +171,6 @@ def quiet_camera():
 def capture(name: str, variant: str, s: DiagnosisSettings):
     """The capture of sample ``name`` (``variant`` ``""``, ``"quiet"`` or ``"f1"``), simulated
     into ``s.data`` when missing."""
-    from .simulate import samples
-    from .simulate.camera import Camera
-    from .simulate.capture import simulate
-    from .store import open_capture
 
     path = s.data / f"{name}_{s.size}{'_' + variant if variant else ''}.zarr"
     if not path.exists():
@@ -183,7 +184,6 @@ def capture(name: str, variant: str, s: DiagnosisSettings):
 
 def monitor(s: DiagnosisSettings):
     """The desktop monitor's emission calibrated from the white paper (App. A), cached in ``s.data``."""
-    from .pipeline import Workspace
 
     ws = Workspace(size=s.size, data=s.data, results=s.data)
     return ws.monitor("desktop")
@@ -250,14 +250,11 @@ def _diffuse_block(p, x0, d, T, t, omega, nodes, radius, aspect, emission, appen
 
 
 def _window_gaussian(aspect):
-    from . import patterns
-
     return patterns.window_gaussian(aspect)
 
 
 def diffuse_gaussians(x0, d):
-    """App. B's three Gaussians of :math:`1/D^4` (:func:`paper_repro.diffuse.inverse_distance4`)."""
-    from . import diffuse
+    """App. B's three Gaussians of :math:`1/D^4` (:func:`paper_repro.model.diffuse.inverse_distance4`)."""
 
     return diffuse.inverse_distance4(x0, d)
 
@@ -288,9 +285,6 @@ a check of the "app_c" model), the exact pull-back of App. C's half-vector Gauss
 
 @partial(jax.jit, static_argnames=("nodes", "radius", "aspect", "emission", "lobe"))
 def _lobe_block(theta, p, wo, x0, d, T, t, ns, omega, nodes, radius, aspect, emission, lobe):
-    from . import specular
-    from .simulate import brdf
-
     _, _, sigma, gamma, n = model.unpack(theta)
     dt = p.dtype
     we = G.product(jax.tree.map(lambda v: jnp.asarray(v, dt), _window_gaussian(aspect)), emission.gaussian(x0, d))
@@ -365,7 +359,7 @@ def exact_lobe_spectra(theta, setup, points, emission, omega, lobe: str = "exact
 # --- the per-pixel stage with one approximation removed --------------------------------------------
 
 
-def precomputed(m: fit.Measurements, emission) -> model.Precomputed:
+def precomputed(m: readers.Measurements, emission) -> model.Precomputed:
     """The per-pixel stage's geometry terms (:func:`paper_repro.fit.fit_pixels`: float32)."""
     return model.precompute(m.setup, m.points.reshape(-1, 3), emission, m.frequencies, dtype=jnp.float32)
 
@@ -376,13 +370,13 @@ def scaled_priors(cfg: fit.FitConfig, factor: float = 1.0) -> lm.Priors:
     return pri._replace(inv_var=pri.inv_var * jnp.float32(factor))
 
 
-def fit_from(m: fit.Measurements, theta0, emission, iterations: int, cfg: fit.FitConfig = fit.FitConfig(refit_fraction=None),
+def fit_from(m: readers.Measurements, theta0, emission, iterations: int, cfg: fit.FitConfig = fit.FitConfig(refit_fraction=None),
              Z=None, K=None, pri: lm.Priors | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The per-pixel stage's LM (:func:`paper_repro.lm.lm_pixels`, ``iterations`` steps, no
+    """The per-pixel stage's LM (:func:`paper_repro.fit.lm.lm_pixels`, ``iterations`` steps, no
     restarts: :func:`paper_repro.fit.fit_pixels` with ``refit_fraction=None``) from ``theta0``
     (N*N, 10), with the measurements ``Z`` (N*N, F, 3) in place of the capture's, the diffuse
     geometry spectra ``K`` (N*N, 3, F) in place of App. B's and the point priors ``pri`` in
-    place of App. E's. The data weights stay the capture's (:func:`paper_repro.lm.white_dc` of the
+    place of App. E's. The data weights stay the capture's (:func:`paper_repro.fit.lm.white_dc` of the
     model's K). Returns theta and the per-pixel cost."""
     P = m.Z.shape[0] * m.Z.shape[1]
     F = m.Z.shape[2]
@@ -403,23 +397,23 @@ def fit_from(m: fit.Measurements, theta0, emission, iterations: int, cfg: fit.Fi
     return th, cost
 
 
-def model_spectrum(theta, m: fit.Measurements, emission, K=None) -> np.ndarray:
+def model_spectrum(theta, m: readers.Measurements, emission, K=None) -> np.ndarray:
     """The analytic prediction (N*N, F, 3) of ``theta`` (Eq. 10), with diffuse spectra ``K`` if given."""
     pre = precomputed(m, emission)
     if K is not None:
         pre = pre._replace(pixels=pre.pixels._replace(K=jnp.asarray(K, jnp.complex64)))
-    return blocks.map_blocks(lambda b: model._spectrum(b[0], pre._replace(pixels=b[1])), (jnp.asarray(theta, jnp.float32), pre.pixels))
+    return blocks.map_blocks(lambda b: model.spectrum(b[0], pre._replace(pixels=b[1]), check=False), (jnp.asarray(theta, jnp.float32), pre.pixels))
 
 
-def specular_defect(theta, m: fit.Measurements, emission, lobe: str, s: DiagnosisSettings) -> np.ndarray:
+def specular_defect(theta, m: readers.Measurements, emission, lobe: str, s: DiagnosisSettings) -> np.ndarray:
     r""":math:`\delta S = S_{lobe}(q) - S(q)` (N*N, F) at the non-linear unknowns of ``theta``:
     the quadrature of ``lobe`` (:func:`exact_lobe_spectra`) minus the model's App. C spectrum."""
     pre = precomputed(m, emission)
-    S = blocks.map_blocks(lambda b: model.specular_spectrum(b[0][:, 6:], b[1], pre.frame), (jnp.asarray(theta, jnp.float32), pre.pixels))
+    S = blocks.map_blocks(lambda b: model.specular_spectrum(b[0][:, model.Q], b[1], pre.frame), (jnp.asarray(theta, jnp.float32), pre.pixels))
     return exact_lobe_spectra(theta, m.setup, m.points.reshape(-1, 3), emission, m.frequencies, lobe, s) - S
 
 
-def fit_defect_corrected(m: fit.Measurements, theta_true, emission, lobe: str, s: DiagnosisSettings, rounds: int = 1,
+def fit_defect_corrected(m: readers.Measurements, theta_true, emission, lobe: str, s: DiagnosisSettings, rounds: int = 1,
                          cfg: fit.FitConfig = fit.FitConfig(refit_fraction=None), iterate: bool = False, dS=None) -> np.ndarray:
     r"""The per-pixel stage from the truth with the model's specular spectrum :math:`S(q)` replaced
     by :math:`S(q) + \delta S` (App. C's linearisation removed by defect correction).
@@ -451,7 +445,7 @@ SOME_LOBE = 0.005
 (``*_all_*``: the weak lobes that :data:`paper_repro.evaluate.SPECULAR_VISIBLE` leaves out)."""
 
 
-def score(theta, truth, emission, m: fit.Measurements, fresnel_free: bool = False, relight_truth=None) -> dict:
+def score(theta, truth, emission, m: readers.Measurements, fresnel_free: bool = False, relight_truth=None) -> dict:
     """Map errors (:func:`paper_repro.evaluate.map_metrics`) and relit PSNR per view (the worst
     light, :func:`paper_repro.evaluate.psnr_table`) of unknowns ``theta`` (N*N, 10) against
     ``truth``. ``fresnel_free``: the capture has F = 1, so ``a_s`` is the observed one and the
@@ -484,7 +478,7 @@ def truth_theta(truth, fresnel_free: bool = False) -> np.ndarray:
     return theta
 
 
-def data_cost(theta, Z, m: fit.Measurements, emission, cfg: fit.FitConfig = fit.FitConfig()) -> np.ndarray:
+def data_cost(theta, Z, m: readers.Measurements, emission, cfg: fit.FitConfig = fit.FitConfig()) -> np.ndarray:
     """The per-pixel data term of the per-pixel stage (App. E's weights, no priors) (N*N,)."""
     P, F = m.Z.shape[0] * m.Z.shape[1], m.Z.shape[2]
     pre = precomputed(m, emission)
@@ -497,11 +491,11 @@ def data_cost(theta, Z, m: fit.Measurements, emission, cfg: fit.FitConfig = fit.
 # --- the a_d - a_s valley ------------------------------------------------------------------------
 
 
-def valley(m: fit.Measurements, theta_true, emission, s: DiagnosisSettings, Z=None,
+def valley(m: readers.Measurements, theta_true, emission, s: DiagnosisSettings, Z=None,
            cfg: fit.FitConfig = fit.FitConfig(refit_fraction=None)) -> dict:
     r"""The cost along the diffuse-specular trade (Sec. 7, App. E): for each ``t`` of ``s.valley``
     the per-pixel stage from the truth with ``a_d`` held at :math:`(1 + t)\,a_d^*` and the other
-    unknowns refitted (:func:`paper_repro.lm.lm_pixels` with ``frozen``), on the capture's data
+    unknowns refitted (:func:`paper_repro.fit.lm.lm_pixels` with ``frozen``), on the capture's data
     or ``Z`` (N*N, F, 3). Returns, per ``t``, the median over pixels of the cost increase over the
     free fit from the truth (and of the ratio to it), of the fitted ``a_s`` relative to the
     truth's and of the ``log sigma`` change; with the median costs of the free fit and of the
@@ -552,7 +546,7 @@ def diagnose_sample(name: str, s: DiagnosisSettings, emission, log=print, only=N
     truth = capture(name, "", s)
     quiet = capture(name, "quiet", s)
     cfg = fit.FitConfig(refit_fraction=None)
-    m, mq = fit.measurements(truth, cfg), fit.measurements(quiet, cfg)
+    m, mq = readers.measurements(truth, cfg.saturation), readers.measurements(quiet, cfg.saturation)
     th0 = truth_theta(truth)
     P, F = m.Z.shape[0] * m.Z.shape[1], m.Z.shape[2]
     rows, cache = {}, {}
@@ -584,7 +578,7 @@ def diagnose_sample(name: str, s: DiagnosisSettings, emission, log=print, only=N
     row("priors_off", lambda: fit_from(m, th0, emission, s.iterations, cfg, pri=scaled_priors(cfg, s.prior_off))[0])
     if simulator_has_fresnel_switch() and name in s.fresnel_samples and only & {"fresnel_off", "fresnel_off_truth_relit"}:
         f1 = capture(name, "f1", s)
-        m1 = fit.measurements(f1, cfg)
+        m1 = readers.measurements(f1, cfg.saturation)
         row("fresnel_off", lambda: fit_from(m1, truth_theta(f1, True), emission, s.iterations, cfg)[0], truth=f1, m=m1, fresnel_free=True)
         if "fresnel_off_truth_relit" in only:
             rows["fresnel_off_truth_relit"] = score(truth_theta(f1, True), f1, emission, m1, fresnel_free=True)
@@ -673,7 +667,7 @@ def main(argv=None) -> int:
         report["samples"][name] = diagnose_sample(name, s, emission)
         if name in s.valley_samples:
             truth = capture(name, "", s)
-            m = fit.measurements(truth, fit.FitConfig(refit_fraction=None))
+            m = readers.measurements(truth)
             report["valley"][name] = valley(m, truth_theta(truth), emission, s)
             print(f"  {name} valley: " + json.dumps(report["valley"][name]["profile"]), flush=True)
         args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -24,8 +24,16 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from . import model, render
+from .capture.photo_io import read_photo
+from .capture.readers import measurements, sample_points, setup_of
+from .capture.store import open_capture, store_kind
 from .errors import UserError
-from .setup import Setup
+from .fit import FitConfig, fit_pixels, maps, results
+from .fit.results import render_lobe, valid_map
+from .model import fresnel
+from .model.emission import MonitorEmission
+from .model.setup import Setup
 
 SPECULAR_VISIBLE = 0.05
 """Mean specular albedo above which a pixel's lobe is scored (a_s and log sigma errors)."""
@@ -68,8 +76,6 @@ def held_out_error(theta, ds: xr.Dataset, emission) -> float:
     """Median over pixels of the held-out frequencies' prediction error relative to the DC (see module doc)."""
     import jax.numpy as jnp
 
-    from . import model
-    from .fit import sample_points, setup_of
 
     held = np.flatnonzero(ds.held_out.values == 1)
     if len(held) == 0:
@@ -125,8 +131,6 @@ def load_truth(path) -> xr.Dataset:
     """The ground truth at ``path``: a simulated capture store (with its relighting photos), or a
     folder of EXR maps (:data:`TRUTH_FILES`). Raises :class:`~paper_repro.errors.UserError` naming
     what is missing or wrong."""
-    from .capture_io import read_photo
-    from .store import open_capture, store_kind
 
     path = Path(path)
     if store_kind(path) is not None:
@@ -168,14 +172,12 @@ def load_truth(path) -> xr.Dataset:
 
 def evaluate(result: xr.Dataset, truth: xr.Dataset, relight: bool = True) -> dict:
     """All metrics of a result against a ground truth (see module doc; :func:`load_truth`), over
-    the result's valid pixels (:func:`paper_repro.results.valid_map`; ``invalid_pixels`` counts the
+    the result's valid pixels (:func:`paper_repro.fit.results.valid_map`; ``invalid_pixels`` counts the
     others). ``a_s_median_rel`` compares the result's specular albedo at normal incidence (the
     capture's Fresnel factor divided out, Sec. 5.2) with the truth's, ``a_s_observed_median_rel``
     the observed lobe strength at the capture geometry with it. With a ``region`` map, the map
     metrics are also given per region (``regions``). The held-out and relit errors need the
     capture (a simulated capture store as the truth)."""
-    from .emission import MonitorEmission
-    from .results import valid_map
 
     check_pair(result, truth)
     emission = MonitorEmission(**result.attrs["emission"])
@@ -204,11 +206,6 @@ def relight_renderings(result: xr.Dataset, truth: xr.Dataset, fresnel=True, emis
     capture's display and camera attributes, in the fit's units (``c_E`` = camera units).
     ``fresnel``: as in :func:`paper_repro.render.render_maps` (``"capture"``: Fig. 10's "without
     Fresnel")."""
-    from . import render
-    from .emission import MonitorEmission
-    from .fit import sample_points, setup_of
-    from .results import render_lobe
-    from .setup import Setup
 
     emission = MonitorEmission(**result.attrs["emission"]) if emission is None else emission
     at = truth.attrs
@@ -229,7 +226,6 @@ def relight_renderings(result: xr.Dataset, truth: xr.Dataset, fresnel=True, emis
 def psnr_table(renderings: np.ndarray, truth: xr.Dataset) -> dict:
     """PSNR (dB) of :func:`relight_renderings` against the relighting photos, per view and light,
     and the minimum per view."""
-    from . import render
 
     out = {}
     for v, name in enumerate(truth.attrs["views"]):
@@ -246,8 +242,6 @@ def relight_psnr(result: xr.Dataset, truth: xr.Dataset, emission) -> dict:
 def truth_theta(truth: xr.Dataset) -> np.ndarray:
     """The ground-truth maps of a simulated capture as the fit's unknowns theta (N*N, 10), the
     observed specular albedo with the capture's Fresnel factor restored (Sec. 5.2)."""
-    from . import fresnel, model
-    from .fit import sample_points, setup_of
 
     n = truth.normal.values.reshape(-1, 3)
     cos_o = np.sum(n * setup_of(truth).view_direction(sample_points(truth).reshape(-1, 3)), -1)[:, None]
@@ -261,8 +255,6 @@ def truth_result(truth: xr.Dataset, emission, theta=None) -> xr.Dataset:
     (N*N, 10): other unknowns in their place (e.g. a fit started at the truth)."""
     import dataclasses
 
-    from . import results
-    from .fit import maps, measurements
 
     attrs = {"capture": {k: truth.attrs[k] for k in ("sample", "size", "seed") if k in truth.attrs}, "setup": truth.attrs["setup"],
              "emission": dataclasses.asdict(emission), "source": "ground truth" if theta is None else "unknowns given"}
@@ -276,10 +268,9 @@ def from_truth(truth: xr.Dataset, emission, iterations: int = 20) -> dict:
     minimum the per-pixel objective has near the truth for this capture's noise; with its relit
     PSNR per view (``relight_psnr_db``, the worst light: what the capture's data can tell a new
     view, e.g. nothing of a lobe that never reflects the screen)."""
-    from .fit import FitConfig, fit_pixels, maps, measurements
 
     cfg = FitConfig(refit_fraction=None)
-    m = measurements(truth, cfg)
+    m = measurements(truth, cfg.saturation)
     theta = fit_pixels(m, truth_theta(truth), iterations, emission, cfg)
     psnr = relight_psnr(truth_result(truth, emission, theta), truth, emission)
     return {**map_metrics(maps(theta, m), truth), "relight_psnr_db": {v: p["min"] for v, p in psnr.items()}}

@@ -25,6 +25,15 @@ from pathlib import Path
 
 import numpy as np
 
+from . import evaluate
+from .calibration import calibrate_monitor, load_emission, save_emission
+from .capture.store import open_capture
+from .fit import FitConfig, code_fingerprint, reconstruct
+from .fit.results import open_result
+from .simulate import samples
+from .simulate.camera import Camera
+from .simulate.capture import simulate
+
 ROOT = Path(__file__).resolve().parents[1]
 
 SAMPLES = ("mix", "pynchon", "eco", "crumpled", "tile", "bluebook")
@@ -86,8 +95,6 @@ class Workspace:
     def capture(self, name: str):
         """The simulated capture store of sample ``name`` (Sec. 4, 8), simulated again if the
         store was made with another camera (:meth:`_camera`)."""
-        from .simulate.capture import simulate
-        from .store import open_capture
 
         path = self.capture_path(name)
         if path.exists():
@@ -104,19 +111,16 @@ class Workspace:
         """The simulator's camera at this size, as a capture store records it."""
         import dataclasses
 
-        from .simulate.camera import Camera
 
         return json.loads(json.dumps(dataclasses.asdict(Camera().at_size(self.size))))
 
     def screen(self, name: str) -> str:
         """``"desktop"`` or ``"laptop"``: the screen sample ``name`` is captured with."""
-        from .simulate import samples
 
         return samples.make(name, 8).setup
 
     def monitor(self, screen: str = "desktop"):
         """The calibrated emission of ``screen`` (App. A), from its white-paper capture."""
-        from .calibration import calibrate_monitor, load_emission, save_emission
 
         name = CALIBRATION[screen]
         path = self.monitor_path(screen)
@@ -132,8 +136,6 @@ class Workspace:
         """The fitted maps of sample ``name`` (Sec. 7), refitted when the capture, the
         calibration, the fit's settings or its code (:func:`paper_repro.fit.code_fingerprint`)
         changed."""
-        from .fit import reconstruct
-        from .results import open_result
 
         ds = self.capture(name)
         emission = self.monitor(self.screen(name))
@@ -147,8 +149,6 @@ class Workspace:
     def result_stale(self, name: str) -> str | None:
         """Why the fit of sample ``name`` must be made (again): missing, older than its capture or
         its monitor calibration, or made with other settings or code; None when it is up to date."""
-        from .fit import FitConfig, code_fingerprint
-        from .results import open_result
 
         path = self.result_path(name)
         if not path.exists():
@@ -163,7 +163,6 @@ class Workspace:
 
     def metrics(self, name: str) -> dict:
         """:func:`paper_repro.evaluate.evaluate` of the fit against the truth (cached JSON)."""
-        from . import evaluate
 
         res = self.result(name)
         path = self.metrics_path(name)
@@ -178,7 +177,6 @@ class Workspace:
     def renders(self, name: str) -> dict:
         """Relit renderings of the fit as the simulated relighting photos see them, (view, light,
         N, N, 3), under each of :data:`FRESNEL_MODES` (cached ``.npz``)."""
-        from . import evaluate
 
         res = self.result(name)
         path = self.renders_path(name)

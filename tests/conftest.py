@@ -1,5 +1,5 @@
 """Test configuration: JAX in float64, so that checks against quadrature measure the model and
-not float32 rounding (float32 accuracy has its own test in test_model.py)."""
+not float32 rounding (float32 accuracy has its own test in tests/model/test_image_formation.py)."""
 
 import jax
 import jax.numpy as jnp
@@ -19,8 +19,8 @@ def model_spectra():
     """``(pts, theta) -> (pre, Z)``: the analytic model's own spectra (no simulator gap) of pixels at
     ``pts`` (P, 3) with unknowns ``theta`` (P, 10), desktop setup, c_E = 0.7, float32."""
     from paper_repro import model
-    from paper_repro.emission import MonitorEmission
-    from paper_repro.setup import desktop
+    from paper_repro.model.emission import MonitorEmission
+    from paper_repro.model.setup import desktop
 
     def make(pts, theta):
         pre = model.precompute(desktop(), pts, MonitorEmission(0.7), dtype=jnp.float32)

@@ -18,9 +18,12 @@ import tifffile
 import xarray as xr
 import yaml
 
-from paper_repro import calibration, capture_io, cli, evaluate, fit, manifest, results, store
-from paper_repro.emission import MonitorEmission
-from paper_repro.setup import laptop
+from paper_repro import calibration, cli, evaluate, fit
+from paper_repro.capture import manifest, photo_io, readers, store
+from paper_repro.export import textures
+from paper_repro.fit import reconstruction, results
+from paper_repro.model.emission import MonitorEmission
+from paper_repro.model.setup import laptop
 
 EMISSION = MonitorEmission(1 / 1.5)
 """A plausible calibration (the simulated camera's scale): these tests check safety, not accuracy."""
@@ -65,7 +68,7 @@ def work(tmp_path_factory):
     cap = simulate("pynchon", N, progress=False, out=d / "cap.zarr")
     simulate("mix", N, progress=False, out=d / "mix.zarr")
     calibration.save_emission(EMISSION, d / "monitor.json", setup=cap.attrs["setup"])
-    capture_io.export_capture(cap, d / "photos")
+    photo_io.export_capture(cap, d / "photos")
     return d
 
 
@@ -74,7 +77,7 @@ def photo_copy(work: Path, dst: Path, edit=None) -> Path:
     shutil.copytree(work / "photos", dst)
     if edit is not None:
         for p in sorted(dst.glob("*.exr")):
-            capture_io.write_exr(p, edit(p.stem, capture_io.read_photo(p)))
+            photo_io.write_exr(p, edit(p.stem, photo_io.read_photo(p)))
     return dst
 
 
@@ -154,7 +157,7 @@ def cli_config(N: int) -> fit.FitConfig:
 
 def work_dir_of(ds, out: Path) -> fit.WorkDir:
     """The work directory that ``fit`` of ``ds`` to ``out`` (with :data:`FIT`) keeps."""
-    return fit.WorkDir(out.with_name(out.name + ".partial"), fit._config_key(cli_config(N), EMISSION, fit.measurements(ds)))
+    return fit.WorkDir(out.with_name(out.name + ".partial"), fit.config_key(cli_config(N), EMISSION, readers.measurements(ds)))
 
 
 def test_resume_never_reuses_the_bands_of_another_capture(work, clean_fit, tmp_path, capsys):
@@ -217,7 +220,7 @@ def srgb(x):
 def as_tiff(folder: Path, curve=lambda x: x, planar: bool = False) -> Path:
     """Replace the folder's EXR photos by 16-bit TIFFs (through ``curve``)."""
     for p in sorted(folder.glob("*.exr")):
-        img = np.round(np.clip(curve(capture_io.read_photo(p)), 0, 1) * 65535).astype(np.uint16)
+        img = np.round(np.clip(curve(photo_io.read_photo(p)), 0, 1) * 65535).astype(np.uint16)
         tifffile.imwrite(p.with_suffix(".tif"), np.moveaxis(img, -1, 0) if planar else img, photometric="rgb",
                          planarconfig="separate" if planar else "contig")
         p.unlink()
@@ -263,8 +266,8 @@ def test_pixels_whose_measurements_are_clipped_are_marked_invalid(work, tmp_path
     expected = np.ones((N, N), bool)
     expected[:3, :3] = False
     np.testing.assert_array_equal(res.valid.values, expected)
-    results.export_textures(res, tmp_path / "tex")
-    np.testing.assert_array_equal(capture_io.read_photo(tmp_path / "tex" / "valid.exr")[..., 0], expected)
+    textures.export_textures(res, tmp_path / "tex")
+    np.testing.assert_array_equal(photo_io.read_photo(tmp_path / "tex" / "valid.exr")[..., 0], expected)
 
 
 @pytest.mark.parametrize("case", ["black", "constant", "swapped"])
@@ -405,7 +408,7 @@ def test_messages_say_what_is_wrong(work, tmp_path, capsys):
     assert "12 x 16 pixels; photos must be rectified to the square" in refused(capsys, "import", folder, "--geometry", folder / "geometry.yaml",
                                                                                "--out", tmp_path / "x.zarr")
     folder = photo_copy(work, tmp_path / "cal")
-    capture_io.write_exr(folder / "calibration.exr", np.zeros((8, 8, 3)))
+    photo_io.write_exr(folder / "calibration.exr", np.zeros((8, 8, 3)))
     refused(capsys, "import", folder, "--geometry", folder / "geometry.yaml", "--out", tmp_path / "x.zarr", match="calibration.exr: 8 x 8")
     rc, out, _ = run(capsys, "bench", "--help")
     assert rc == 0 and "--size" in out and "--repeat" in out
@@ -447,7 +450,7 @@ def test_temporaries_of_killed_runs_are_removed_and_failures_leave_nothing(work,
     def bug(*a, **k):
         raise RuntimeError("a bug")
 
-    monkeypatch.setattr(fit, "fit_pixels", bug)
+    monkeypatch.setattr(reconstruction, "fit_pixels", bug)  # where reconstruct looks it up
     with pytest.raises(RuntimeError, match="a bug"):  # a bug keeps its traceback
         cli.main(["fit", str(work / "cap.zarr"), "--monitor", str(work / "monitor.json"), "--out", str(tmp_path / "r.zarr"), *FIT])
     assert not (tmp_path / "r.zarr.partial").exists() and not (tmp_path / "r.zarr").exists()

@@ -6,10 +6,11 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from paper_repro import diagnosis as dg
-from paper_repro import fit, model, patterns
-from paper_repro.emission import MonitorEmission
-from paper_repro.setup import desktop
+from paper_repro import diagnosis as dg, fit, model
+from paper_repro.capture import readers
+from paper_repro.model import patterns
+from paper_repro.model.emission import MonitorEmission
+from paper_repro.model.setup import desktop
 
 EMISSION = MonitorEmission(0.66, 0.8, 0.65, 0.1)
 POINTS = np.array([[0.0, 0.0, 0.0], [0.5, -0.4, 0.0], [-0.55, 0.5, 0.0]])
@@ -54,7 +55,7 @@ def test_lobe_quadratures_against_the_model():
 def tiny():
     """Measurements of a 4 x 4 ECO-like patch (wide lobe, tilted normals) made by the model plus
     a perturbation (so that the fit from the truth moves), and the truth theta (16, 10)."""
-    from paper_repro.setup import SampleGrid
+    from paper_repro.model.setup import SampleGrid
 
     rng = np.random.default_rng(5)
     points = SampleGrid(1.2, 4).points()
@@ -65,7 +66,7 @@ def tiny():
     pre = model.precompute(desktop(), points.reshape(-1, 3), EMISSION, om, dtype=jnp.float32)
     Z = np.asarray(model.spectrum(jnp.asarray(th, jnp.float32), pre))
     Z = Z * (1 + 0.02 * np.cos(np.arange(len(om)))[None, :, None]) + 1e-3 * rng.standard_normal(Z.shape)
-    m = fit.Measurements(Z.reshape(4, 4, len(om), 3).astype(np.complex64), np.ones((4, 4, len(om), 3), bool), points, om, desktop())
+    m = readers.Measurements(Z.reshape(4, 4, len(om), 3).astype(np.complex64), np.ones((4, 4, len(om), 3), bool), points, om, desktop())
     return m, th
 
 

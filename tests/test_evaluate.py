@@ -5,8 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from paper_repro import capture_io, cli, evaluate, store
-from paper_repro.emission import MonitorEmission
+from paper_repro import cli, evaluate
+from paper_repro.capture import photo_io, store
+from paper_repro.model.emission import MonitorEmission
 
 
 @pytest.fixture(scope="module")
@@ -22,11 +23,11 @@ def fitted(tmp_path_factory):
     maps.mkdir()
     for var, file in evaluate.TRUTH_FILES.items():
         if var == "gamma":
-            capture_io.write_exr(maps / file, np.ones((16, 16)))
+            photo_io.write_exr(maps / file, np.ones((16, 16)))
         elif var == "region":
-            capture_io.write_exr(maps / file, (np.arange(16)[None, :] >= 8).repeat(16, 0).astype(np.float32))
+            photo_io.write_exr(maps / file, (np.arange(16)[None, :] >= 8).repeat(16, 0).astype(np.float32))
         else:
-            capture_io.write_exr(maps / file, cap[var].values)
+            photo_io.write_exr(maps / file, cap[var].values)
     return d
 
 
@@ -48,6 +49,6 @@ def test_user_truth_folder_errors_name_the_file(fitted, tmp_path, capsys):
     assert cli.main(["evaluate", str(fitted / "result.zarr"), "--truth", str(bad)]) == 2
     assert "needs normal.exr" in capsys.readouterr().err
     n = store.open_capture(fitted / "cap.zarr").normal.values
-    capture_io.write_exr(bad / "normal.exr", (n + 1) / 2)  # an encoded normal map
+    photo_io.write_exr(bad / "normal.exr", (n + 1) / 2)  # an encoded normal map
     assert cli.main(["evaluate", str(fitted / "result.zarr"), "--truth", str(bad)]) == 2
     assert "not encoded (n + 1) / 2" in capsys.readouterr().err

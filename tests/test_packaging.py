@@ -41,9 +41,9 @@ def _makefile_variable(name: str) -> str:
 
 
 def test_makefile_nbval_env_is_the_notebooks_module_s_made_absolute():
-    """make test's NBVAL_ENV is paper_repro.notebooks.NBVAL_ENV with absolute paths: nbval's kernels
+    """make test's NBVAL_ENV is paper_repro.figures.notebooks.NBVAL_ENV with absolute paths: nbval's kernels
     run in notebooks/, where relative ones would name a second workspace (notebooks/build/...)."""
-    from paper_repro.notebooks import NBVAL_ENV
+    from paper_repro.figures.notebooks import NBVAL_ENV
 
     make = dict(item.split("=", 1) for item in _makefile_variable("NBVAL_ENV").split())
     assert make.keys() == NBVAL_ENV.keys()

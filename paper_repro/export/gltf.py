@@ -41,7 +41,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..model.fresnel import F0
 from . import textures as tx
+from .mitsuba import dielectric_eta
 
 GLTF_FILES = ("sample.gltf", "sample.bin", "textures/base_color.png", "textures/metallic_roughness.png", "textures/normal.png",
               "textures/specular_color.png")
@@ -81,8 +83,6 @@ def quad(size: float) -> dict:
 def write_gltf(ds, out_dir, overwrite: bool = False) -> Path:
     """Write the glTF quad and material of result ``ds`` into ``out_dir`` (module doc); returns
     the ``.gltf`` path. Existing files of :data:`GLTF_FILES` are replaced only with ``overwrite``."""
-    from ..fresnel import F0
-    from .mitsuba import dielectric_eta
 
     out_dir = Path(out_dir)
     files = [out_dir / f for f in GLTF_FILES]

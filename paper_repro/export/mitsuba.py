@@ -73,7 +73,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..setup import Setup
+from ..evaluate import relight_renderings
+from ..model.emission import MonitorEmission
+from ..model.fresnel import F0
+from ..model.setup import SampleGrid, Setup
+from ..render import MAP_NAMES, Disk, as_light, psnr, render_maps
 from . import textures as tx
 
 FRESNEL_MODES = ("dielectric", "none", "capture")
@@ -86,7 +90,6 @@ EMISSIONS = ("profile", "flat")
 def dielectric_eta(f0: float | None = None) -> float:
     r"""The real index whose normal-incidence Fresnel reflectance is ``f0`` (default :math:`F_0`):
     :math:`(1 + \sqrt{F_0})/(1 - \sqrt{F_0})`."""
-    from ..fresnel import F0
 
     s = math.sqrt(F0 if f0 is None else f0)
     return (1 + s) / (1 - s)
@@ -109,7 +112,6 @@ def capture_fresnel(ds) -> np.ndarray:
     """(N, N): :func:`dielectric_fresnel` at the capture geometry's mirror configuration,
     cos = n . omega_o towards the capture camera at each pixel centre (as the fit's Fresnel
     cancellation, :func:`paper_repro.fit.maps`)."""
-    from ..setup import SampleGrid
 
     N = ds.sizes["x"]
     pts = SampleGrid(tx.sample_size_units(ds), N).points().reshape(-1, 3)
@@ -215,8 +217,6 @@ def write_scene(ds, out_dir, *, fresnel: str = "dielectric", view=None, light=No
     ``filter_type``: the textures' lookup (``"bilinear"``, or ``"nearest"``: each pixel's maps
     constant over it, as the project's renderer sees them). Existing files of :data:`SCENE_FILES`
     are replaced only with ``overwrite``."""
-    from ..emission import MonitorEmission
-    from ..render import Disk, as_light
 
     if fresnel not in FRESNEL_MODES:
         raise ValueError(f"fresnel must be one of {FRESNEL_MODES}, got {fresnel!r}")
@@ -369,8 +369,6 @@ def own_rendering(ds, view=None, light=(0.0, 0.0, 0.5), fresnel: str = "dielectr
     N: each pixel the mean over ``supersample`` x ``supersample`` points spread over it (Mitsuba's
     box filter), its maps constant over it. ``emission="flat"``: a uniform screen (no angular
     profile), as Mitsuba's ``flat``; ``"profile"``: the monitor calibration's per-point profile."""
-    from ..emission import MonitorEmission
-    from ..render import MAP_NAMES, render_maps
 
     setup = Setup.from_dict(ds.attrs["setup"])
     geo = view_of(ds, view)
@@ -387,7 +385,7 @@ def own_rendering(ds, view=None, light=(0.0, 0.0, 0.5), fresnel: str = "dielectr
     pts = np.stack([Xc + Ox, Yc + Oy, np.zeros_like(Xc)], -1).reshape(-1, 3)
     maps = {k: np.repeat(ds[k].values.reshape(N * N, -1), K * K, axis=0).reshape((N * N * K * K,) + ds[k].shape[2:])
             for k in MAP_NAMES}
-    # fresnel="capture": render.py freezes the capture's factor on a_s, i.e. renders a_s_observed
+    # fresnel="capture": paper_repro.render freezes the capture's factor on a_s, i.e. renders a_s_observed
     kw = dict(emission=em, view=geo, fresnel=RENDER_FRESNEL[fresnel], lobe=lobe)
     img = render_maps(maps, pts, setup, light, **kw)
     if black_level > 0:
@@ -402,7 +400,6 @@ def round_trip(ds, out_dir, view=None, light=(0.0, 0.0, 0.5), fresnel: str = "di
     ``light`` on the view's screen) rendered by Mitsuba against :func:`own_rendering` of the same
     maps: ``{"psnr_db", "mitsuba", "own", "scene"}`` (PSNR over the image, peak = the own
     rendering's maximum)."""
-    from ..render import psnr
 
     path = write_scene(ds, out_dir, fresnel=fresnel, view=view, light=light, emission=emission, camera="rectified",
                        spp=spp, filter_type="nearest", overwrite=overwrite)
@@ -420,9 +417,6 @@ def photo_comparison(result, truth, out_dir, view: str = "rotated90", light: int
     pixel centres) plus the room's ambient light added by linearity as
     :func:`paper_repro.evaluate.relight_renderings` adds it, next to that function's own
     rendering: ``{"psnr_mitsuba_db", "psnr_own_db", "mitsuba", "own", "photo"}``."""
-    from ..evaluate import relight_renderings
-    from ..render import psnr
-    from ..setup import SampleGrid
 
     names = list(truth.attrs["views"])
     v = names.index(view)

@@ -21,7 +21,7 @@ docs/conventions.md):
   OpenGL convention ("Y+", green up). For DirectX's ("Y-") use :math:`1 - G`;
 * ``valid.exr`` (Y): 1 where the data support the maps, 0 where most measurements were clipped.
 * where the result holds them, its uncertainty maps (:data:`UNCERTAINTY_TEXTURES`,
-  :mod:`paper_repro.uncertainty`): ``a_d_std.exr``, ``a_s_std.exr``, ``a_d_a_s_corr.exr`` (RGB),
+  :mod:`paper_repro.fit.uncertainty`): ``a_d_std.exr``, ``a_s_std.exr``, ``a_d_a_s_corr.exr`` (RGB),
   ``log_sigma_std.exr``, ``normal_std_deg.exr`` (Y).
 
 Every file's header carries ``chromaticities`` (Rec. 709 / sRGB primaries, D65 white point) on
@@ -52,7 +52,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..store import StoreError
+from ..capture.store import StoreError
+from ..fit.results import valid_map
 
 TEXTURES = {
     "diffuse": "diffuse albedo a_d (base colour), linear RGB; Lambert BRDF a_d / pi",
@@ -68,7 +69,7 @@ TEXTURES = {
 """EXR file stem -> what it holds (:func:`export_textures`)."""
 
 UNCERTAINTY_TEXTURES = {
-    "a_d_std": "standard deviation of a_d per channel (Laplace approximation, paper_repro.uncertainty)",
+    "a_d_std": "standard deviation of a_d per channel (Laplace approximation, paper_repro.fit.uncertainty)",
     "a_s_std": "standard deviation of a_s per channel (Laplace approximation)",
     "log_sigma_std": "standard deviation of log sigma (Laplace approximation)",
     "normal_std_deg": "standard deviation of the normal's direction in degrees (Laplace approximation)",
@@ -109,7 +110,7 @@ def beckmann_alpha(sigma):
 
 
 def lobe_widths(sigma, gamma):
-    """App. C's two lobe widths (c sigma / gamma, c sigma gamma) (:func:`paper_repro.specular.kurtosis_widths`)."""
+    """App. C's two lobe widths (c sigma / gamma, c sigma gamma) (:func:`paper_repro.model.specular.kurtosis_widths`)."""
     sigma, gamma = np.asarray(sigma, np.float64), np.asarray(gamma, np.float64)
     c = np.sqrt(2.0 / (gamma**-2.0 + gamma**2.0))
     return c * sigma / gamma, c * sigma * gamma
@@ -184,7 +185,6 @@ def tangent_normal(normal) -> np.ndarray:
 
 def texture_maps(ds) -> dict:
     """Stem -> array (N, N[, 3]) float32 of every texture of :data:`TEXTURES`."""
-    from ..results import valid_map
 
     sigma, gamma = ds.sigma.values, ds.gamma.values
     maps = {
@@ -227,7 +227,7 @@ def write_exr(path, image, attrs: dict | None = None) -> None:
 
 
 def refuse_clash(paths, out_dir, overwrite: bool) -> None:
-    """:class:`~paper_repro.store.StoreError` if any of ``paths`` exists and not ``overwrite``."""
+    """:class:`~paper_repro.capture.store.StoreError` if any of ``paths`` exists and not ``overwrite``."""
     clash = [str(Path(p).relative_to(out_dir)) for p in paths if Path(p).exists()]
     if clash and not overwrite:
         raise StoreError(f"{out_dir} already holds {', '.join(clash)}; pass overwrite=True (--overwrite) to replace them")

@@ -30,7 +30,7 @@ r"""Physically standard reflectance for the simulator: Lambert plus a microfacet
   is the lobe's albedo at normal incidence whatever the mode:
 
   - ``"schlick"`` (the default): :math:`F_0 + (1 - F_0)(1 - \cos)^5`, :math:`F_0 = 0.06`
-    (:mod:`paper_repro.fresnel`'s convention, the paper's heuristic of Sec. 5.2);
+    (:mod:`paper_repro.model.fresnel`'s convention, the paper's heuristic of Sec. 5.2);
   - ``"none"``: :math:`F = 1`;
   - ``"dielectric"``: the exact unpolarised Fresnel reflectance of a real index of refraction
     :math:`\eta` (Cook and Torrance 1982; Walter et al. 2007, Eq. 22; Pharr,
@@ -55,7 +55,7 @@ from dataclasses import dataclass
 import jax.numpy as jnp
 import numpy as np
 
-from ..microfacet import smith_g1
+from ..model.microfacet import smith_g1
 
 F0 = 0.06
 
@@ -319,7 +319,7 @@ def tangent_frame(n, phi=0.0):
 
 def normals_from_height(height, pitch):
     """Unit normals (H, W, 3) of a height field (H, W) sampled every ``pitch`` world units; rows
-    run towards -y (image convention of :class:`paper_repro.setup.SampleGrid`)."""
+    run towards -y (image convention of :class:`paper_repro.model.setup.SampleGrid`)."""
     import numpy as np
 
     h = np.asarray(height, dtype=np.float64)

@@ -14,7 +14,7 @@
 Every photo is exposed by :class:`.camera.Camera` at the capture's resolution: below the
 camera's 1024 photosites across the sample, each pixel is the mean of the photosites it covers.
 
-The result is an :class:`xarray.Dataset` following :mod:`paper_repro.store`'s capture schema.
+The result is an :class:`xarray.Dataset` following :mod:`paper_repro.capture.store`'s capture schema.
 """
 
 from __future__ import annotations
@@ -25,10 +25,10 @@ import math
 import numpy as np
 import xarray as xr
 
-from .. import patterns
-from ..setup import PRESETS, SampleGrid, Setup
-from .. import store
-from ..store import PHOTO_KINDS, SCHEMA_VERSION
+from ..capture import store
+from ..capture.store import PHOTO_KINDS, SCHEMA_VERSION
+from ..model import patterns
+from ..model.setup import PRESETS, SampleGrid, Setup
 from . import brdf, display as displays, render, samples
 from .camera import Camera
 
@@ -104,7 +104,7 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
     """Simulate the capture of sample ``name`` at ``size`` x ``size`` pixels (see module doc).
 
     Without ``out`` the Dataset is returned in memory. With ``out`` (a path) it is written as a
-    capture store atomically (:func:`paper_repro.store.atomic`), the photos and spectra band by
+    capture store atomically (:func:`paper_repro.capture.store.atomic`), the photos and spectra band by
     band of ``store.CHUNK`` rows as they are rendered (memory bounded by one band), and the
     opened store is returned."""
     from tqdm.auto import tqdm

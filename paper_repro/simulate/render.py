@@ -31,6 +31,9 @@ integrates it times :math:`\chi(|u|) = \tfrac12\operatorname{erfc}((|u| - r_c)/w
 grid's scale), with no overlap and no gap.
 
 None of this uses the analytic model's Gaussians: node placement only needs the mirror point.
+
+One module: the simulator's screen quadrature is one algorithm (node placement, LCD-image
+weights, the per-lobe grids and their compiled kernels share their data layout).
 """
 
 from __future__ import annotations

@@ -1,0 +1,13 @@
+"""Calibration (paper Sec. 4.2, App. A): the monitor's emission and the capture's geometry.
+
+- :mod:`~paper_repro.calibration.monitor`   the emission profile from a white-paper capture (Sec. 4.2)
+- :mod:`~paper_repro.calibration.target`    the calibration photo's pinhole camera and target (App. A)
+- :mod:`~paper_repro.calibration.detection` the target's features in the photo, to sub-pixel accuracy
+- :mod:`~paper_repro.calibration.geometry`  the screen and camera pose from one photo of the target,
+  and the rectification of photos onto the sample grid (App. A)
+
+The package exports the monitor calibration's API (``calibrate_monitor``, ``save_emission``,
+``load_emission``, ``check_screen``).
+"""
+
+from .monitor import BOUNDS, KIND, SCREEN_TOLERANCE, calibrate_monitor, check_screen, load_emission, save_emission

@@ -1,0 +1,53 @@
+r"""The image formation model (paper Sec. 4-6, App. A-C): what a pixel sees of the screen.
+
+Modules, in the order the paper builds them:
+
+- :mod:`~paper_repro.model.setup`        screen frame, camera and sample plane (Sec. 4.1, App. A)
+- :mod:`~paper_repro.model.gaussians`    closed-form 2-D Gaussian algebra (Sec. 6)
+- :mod:`~paper_repro.model.emission`     the monitor's Gaussian emission and its response (Sec. 4.2)
+- :mod:`~paper_repro.model.patterns`     window, frequency set, phase patterns (Sec. 4.3, 8)
+- :mod:`~paper_repro.model.diffuse`      :math:`1/D^4` as three Gaussians, the affine factor (Sec. 5.1, App. B)
+- :mod:`~paper_repro.model.specular`     the two-lobe half-vector model (Sec. 5.2, App. C)
+- :mod:`~paper_repro.model.fresnel`      Schlick's approximation with :math:`F_0 = 0.06` (Sec. 5.2)
+- :mod:`~paper_repro.model.microfacet`   the Beckmann microfacet lobe's moments on the screen
+- :mod:`~paper_repro.model.image_formation`  the predicted spectrum of every pixel, Eq. (9)-(12)
+- :mod:`~paper_repro.model.quadrature`   the same spectra by numerical integration (the check)
+- :mod:`~paper_repro.model.blocks`       fixed-size pixel blocks (one compiled shape per program)
+
+The package exports :mod:`~paper_repro.model.image_formation`'s API (``model.precompute``,
+``model.spectrum``, the parameter vector's layout ``model.UNKNOWNS``, ``model.pack``, ...).
+"""
+
+from .image_formation import (
+    A_D,
+    A_S,
+    ALBEDOS,
+    LOG_GAMMA_M1,
+    LOG_SIGMA,
+    N_UNKNOWNS,
+    N_X,
+    N_Y,
+    NORMAL_XY,
+    SPECULAR_LOBES,
+    UNKNOWNS,
+    GeometricJacobian,
+    PixelGeometry,
+    Precomputed,
+    Q,
+    ScreenFrame,
+    diffuse_spectrum,
+    geometric_jacobian,
+    geometric_spectra,
+    geometry_terms,
+    lobe_strength,
+    pack,
+    precompute,
+    primal,
+    primal_terms,
+    spectrum,
+    spectrum_and_jacobian,
+    specular_spectrum,
+    specular_transform_params,
+    tangent_normal,
+    unpack,
+)
