@@ -79,10 +79,9 @@ outside the retained subspace. The default keeps 32 components (all of them when
 Measured on synthetic 512 -> 1024 data (K = 198, six materials with smooth and sharp abundance
 changes, shading, 1 % noise; M = 10 parameters in [0.06, 0.96]): the upsampled parameters change
 by 1.1e-4 RMS (1.0e-2 max) against the full vectors, their error against the ground truth stays
-5.4e-4 RMS (5.5e-4 with full vectors; bilinear interpolation: 5.4e-3), and the cost drops from
-about 33 to 19 CPU-seconds (44 s to 23 s wall on two heavily shared cores); 16 components changed
-the result by 1.2e-4 RMS and saved a little more time. The gain is in forming the normal equations;
-the ADMM solve does not depend on ``K``.
+5.4e-4 RMS (5.5e-4 with full vectors; bilinear interpolation: 5.4e-3), and the cost drops to
+about 60 %; 16 components changed the result by 1.2e-4 RMS. The gain is in
+forming the normal equations; the ADMM solve does not depend on ``K``.
 """
 
 from __future__ import annotations

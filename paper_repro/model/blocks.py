@@ -5,8 +5,8 @@ stages' 32 x 32, 64 x 64 and 128 x 128 images, the per-pixel stage's bands, the 
 subsets), so the per-pixel programs (the geometry terms of Sec. 6, the model's spectra, the
 normal equations) run on blocks of :data:`BLOCK` pixels, the last block padded by repeating its
 final pixel, and only the programs that couple the pixels (the smoothness priors' solve) are
-compiled per image shape. On this 2-core CPU a compilation of the normal equations costs about
-as much as running them on a 128 x 128 image for all of a stage's iterations.
+compiled per image shape. A compilation of the normal equations costs about as much as running
+them on a 128 x 128 image for all of a stage's iterations.
 """
 
 from __future__ import annotations
