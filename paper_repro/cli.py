@@ -378,18 +378,12 @@ def _disk(cxr):
     return Disk(*map(float, cxr))
 
 
-RELIGHT_FRESNEL = {"schlick": True, "none": False, "capture": "capture"}
-"""``relight --fresnel`` -> :func:`paper_repro.render.render_maps`'s ``fresnel``: Schlick's factor
-restored at the new geometry; none (the normal-incidence a_s as is); the capture's factor frozen."""
-
-
 def _relight(args) -> int:
     from . import render
     from .capture.photo_io import read_photo
-    from .capture.readers import sample_points, setup_of
+    from .evaluate import relight_result
     from .export.textures import write_exr
-    from .fit.results import open_result, render_lobe, valid_map
-    from .model.emission import MonitorEmission
+    from .fit.results import open_result, valid_map
 
     if not (0 <= args.black_level < 1) or args.ambient < 0:
         raise UserError("--black-level must be in [0, 1) and --ambient >= 0")
@@ -407,20 +401,9 @@ def _relight(args) -> int:
         if photo.shape[:2] != (N, N):
             raise UserError(f"--compare {args.compare}: {photo.shape[1]} x {photo.shape[0]} px, the result is {N} x {N}: "
                             "give a rectified photo of the sample at the result's resolution")
-    disk, E = _disk(args.disk), _camera(args.camera)
-    emission = MonitorEmission(**res.attrs["emission"])
-    setup = setup_of(res)
-    pts = sample_points(res)
-    maps = {k: res[k].values for k in render.MAP_NAMES}
-    kw = dict(emission=emission, view=E, fresnel=RELIGHT_FRESNEL[args.fresnel], lobe=args.lobe or render_lobe(res))
-    try:
-        img = render.render_maps(maps, pts, setup, disk, **kw)
-        if args.black_level > 0:
-            img = (1 - args.black_level) * img + args.black_level * render.render_maps(maps, pts, setup, np.ones((9, 16)), **kw)
-    except ValueError as exc:  # a camera or screen the sample cannot see
-        raise UserError(f"cannot render this view: {exc}") from None
-    img = img + args.ambient * emission.c_E * (maps["a_d"] + 0.05 * maps["a_s"])
-    camera = setup.E if E is None else E
+    E = _camera(args.camera)
+    img = relight_result(res, _disk(args.disk), E, args.fresnel, args.lobe, args.black_level, args.ambient)
+    camera = res.attrs["setup"]["E"] if E is None else E
     write_exr(out, img, {RENDERING_TAG[0]: RENDERING_TAG[1], "comments": f"paper-repro relight: disk {tuple(args.disk)}, camera "
                          f"{tuple(np.round(camera, 6))}, fresnel {args.fresnel}, lobe {args.lobe}; radiance in the fit's units"})
     note = ""
@@ -552,7 +535,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="white disk on the capture screen: centre and radius in screen units (the screen is [-pi, pi] x [-pi/a, pi/a])")
     r.add_argument("--camera", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
                    help="camera position in world units, Z > 0 (default: the capture's camera)")
-    r.add_argument("--fresnel", choices=tuple(RELIGHT_FRESNEL), default="schlick",
+    r.add_argument("--fresnel", choices=("schlick", "none", "capture"), default="schlick",  # evaluate.RELIGHT_FRESNEL
                    help="schlick: Fresnel restored at the new geometry (default); none: the normal-incidence a_s as is; "
                    "capture: the capture's factor frozen (Fig. 10's 'without Fresnel')")
     r.add_argument("--lobe", choices=("microfacet", "blinn", "gaussian"), default=None,  # render.LOBES

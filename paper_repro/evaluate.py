@@ -117,6 +117,93 @@ def check_pair(result: xr.Dataset, truth: xr.Dataset) -> None:
             raise UserError("the result was fitted from a capture of another geometry (setup) than the truth store's")
 
 
+RELIGHT_FRESNEL = {"schlick": True, "none": False, "capture": "capture"}
+"""Named Fresnel modes -> :func:`paper_repro.render.render_maps`'s ``fresnel``: Schlick's factor
+restored at the new geometry; none (the normal-incidence a_s as is); the capture's factor frozen."""
+
+
+def relight_result(result: xr.Dataset, disk, camera=None, fresnel: str = "schlick", lobe: str | None = None,
+                   black_level: float = 0.0, ambient: float = 0.0) -> np.ndarray:
+    """A result's maps rendered (:func:`paper_repro.render.render_maps`) under a white screen
+    ``disk`` (:class:`paper_repro.render.Disk`) from ``camera`` (world position, default the
+    capture's), in the fit's units (N, N, 3): the rest of the screen glowing at ``black_level`` of
+    white and a room light ``ambient`` (of the screen's white, on the albedos) added by linearity,
+    as a photo of a real screen holds them. ``fresnel``: a key of :data:`RELIGHT_FRESNEL`; ``lobe``:
+    default the result's own (:func:`paper_repro.fit.results.render_lobe`). A camera or screen the
+    sample cannot see is a :class:`~paper_repro.errors.UserError`."""
+    if fresnel not in RELIGHT_FRESNEL:
+        raise UserError(f"fresnel {fresnel!r}: one of {', '.join(RELIGHT_FRESNEL)}")
+    if not (0 <= black_level < 1) or ambient < 0:
+        raise UserError("the black level must be in [0, 1) and the ambient light >= 0")
+    emission = MonitorEmission(**result.attrs["emission"])
+    maps = {k: result[k].values for k in render.MAP_NAMES}
+    kw = dict(emission=emission, view=camera, fresnel=RELIGHT_FRESNEL[fresnel], lobe=lobe or render_lobe(result))
+    setup, pts = setup_of(result), sample_points(result)
+    try:
+        img = render.render_maps(maps, pts, setup, disk, **kw)
+        if black_level > 0:
+            img = (1 - black_level) * img + black_level * render.render_maps(maps, pts, setup, np.ones((9, 16)), **kw)
+    except ValueError as exc:  # a camera or screen the sample cannot see
+        raise UserError(f"cannot render this view: {exc}") from None
+    return img + ambient * emission.c_E * (maps["a_d"] + 0.05 * maps["a_s"])
+
+
+REFERENCES = "references.yaml"
+"""The file of a truth folder that lists reference photos: ``photos:``, each with ``file`` (a
+rectified linear EXR of the sample at the maps' resolution, in the fit's units), ``camera``
+(world position X Y Z), ``disk`` (a white disk CX CY R on the capture's screen, screen units) and optionally
+``fresnel`` (:data:`RELIGHT_FRESNEL`, default ``schlick``), ``black_level`` and ``ambient``."""
+
+
+def load_references(folder: Path, shape) -> list[dict]:
+    """The reference photos of a truth folder (:data:`REFERENCES`), each entry with its image
+    under ``photo``; [] without the file. Raises :class:`~paper_repro.errors.UserError` naming what
+    is wrong."""
+    import yaml
+
+    f = folder / REFERENCES
+    if not f.exists():
+        return []
+    try:
+        doc = yaml.safe_load(f.read_text())
+    except yaml.YAMLError as exc:
+        raise UserError(f"{f}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    entries = doc.get("photos") if isinstance(doc, dict) else None
+    if not isinstance(entries, list) or not entries:
+        raise UserError(f"{f}: needs a list 'photos:' of entries with file, camera and disk")
+    out = []
+    for i, e in enumerate(entries):
+        where = f"{f}, photo {i + 1}"
+        if not isinstance(e, dict) or not {"file", "camera", "disk"} <= set(e):
+            raise UserError(f"{where}: needs file, camera (X Y Z) and disk (CX CY R)")
+        camera, disk = np.asarray(e["camera"], np.float64), np.asarray(e["disk"], np.float64)
+        if camera.shape != (3,) or not (np.all(np.isfinite(camera)) and camera[2] > 0):
+            raise UserError(f"{where}: camera must be X Y Z above the sample plane (Z > 0, world units)")
+        if disk.shape != (3,) or not (np.all(np.isfinite(disk)) and disk[2] > 0):
+            raise UserError(f"{where}: disk must be CX CY R with R > 0 (screen units)")
+        photo_file = folder / str(e["file"])
+        if not photo_file.is_file():
+            raise UserError(f"{where}: no such photo {photo_file}")
+        photo = read_photo(photo_file)
+        if photo.shape[:2] != tuple(shape):
+            raise UserError(f"{photo_file}: {photo.shape[1]} x {photo.shape[0]} px, the maps are {shape[1]} x {shape[0]}")
+        fres = e.get("fresnel", "schlick")
+        if fres not in RELIGHT_FRESNEL:
+            raise UserError(f"{where}: fresnel {fres!r}, one of {', '.join(RELIGHT_FRESNEL)}")
+        out.append({"file": str(e["file"]), "camera": camera.tolist(), "disk": disk.tolist(), "fresnel": fres,
+                    "black_level": float(e.get("black_level", 0.0)), "ambient": float(e.get("ambient", 0.0)), "photo": photo})
+    return out
+
+
+def reference_psnr(result: xr.Dataset, references: list[dict]) -> dict:
+    """PSNR (dB) of the result relit as each reference photo was taken (:func:`relight_result`)
+    against the photo, over the result's valid pixels: ``{file: dB}``."""
+    valid = valid_map(result)
+    return {r["file"]: render.psnr(relight_result(result, render.Disk(*r["disk"]), np.asarray(r["camera"]), r["fresnel"],
+                                                  black_level=r["black_level"], ambient=r["ambient"]), r["photo"], mask=valid)
+            for r in references}
+
+
 TRUTH_FILES = {"a_d": "diffuse.exr", "normal": "normal.exr", "a_s": "specular.exr", "sigma": "sigma.exr", "gamma": "gamma.exr",
                "region": "region.exr"}
 """A user's own ground truth as a folder of linear EXR maps, named as ``paper-repro export`` names
@@ -162,8 +249,12 @@ def load_truth(path) -> xr.Dataset:
         raise UserError(f"{path / 'sigma.exr'}: glossiness must be > 0")
     dims = {"a_d": ("y", "x", "channel"), "a_s": ("y", "x", "channel"), "normal": ("y", "x", "component"), "sigma": ("y", "x"),
             "gamma": ("y", "x"), "region": ("y", "x")}
+    references = load_references(path, shape)
     ds = xr.Dataset({k: (dims[k], np.round(v).astype(np.int32) if k == "region" else v.astype(np.float32)) for k, v in maps.items()},
                     attrs={"kind": "truth", "source": str(path)})
+    if references:
+        ds["reference"] = (("photo", "y", "x", "channel"), np.stack([r.pop("photo") for r in references]).astype(np.float32))
+        ds.attrs["references"] = references
     if "a_s" not in ds:
         ds["a_s"] = (dims["a_s"], np.zeros(shape + (3,), np.float32))
         ds["sigma"] = (dims["sigma"], np.ones(shape, np.float32))
@@ -176,8 +267,9 @@ def evaluate(result: xr.Dataset, truth: xr.Dataset, relight: bool = True) -> dic
     others). ``a_s_median_rel`` compares the result's specular albedo at normal incidence (the
     capture's Fresnel factor divided out, Sec. 5.2) with the truth's, ``a_s_observed_median_rel``
     the observed lobe strength at the capture geometry with it. With a ``region`` map, the map
-    metrics are also given per region (``regions``). The held-out and relit errors need the
-    capture (a simulated capture store as the truth)."""
+    metrics are also given per region (``regions``). With reference photos (:data:`REFERENCES`),
+    ``reference_psnr_db`` scores the result relit as each was taken. The held-out and relit errors
+    of the simulated views need the capture (a simulated capture store as the truth)."""
 
     check_pair(result, truth)
     emission = MonitorEmission(**result.attrs["emission"])
@@ -191,6 +283,9 @@ def evaluate(result: xr.Dataset, truth: xr.Dataset, relight: bool = True) -> dic
     if "region" in truth:
         ids = truth.region.values
         out["regions"] = {str(int(r)): map_metrics(get, truth, valid & (ids == r)) for r in np.unique(ids[valid])}
+    if "references" in truth.attrs:
+        refs = [{**r, "photo": truth.reference.values[i]} for i, r in enumerate(truth.attrs["references"])]
+        out["reference_psnr_db"] = reference_psnr(result, refs)
     if "spectrum" in truth:
         out["held_out_median_rel"] = held_out_error(result.theta.values, truth, emission)
         if relight and "relight" in truth:

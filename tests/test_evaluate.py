@@ -52,3 +52,36 @@ def test_user_truth_folder_errors_name_the_file(fitted, tmp_path, capsys):
     photo_io.write_exr(bad / "normal.exr", (n + 1) / 2)  # an encoded normal map
     assert cli.main(["evaluate", str(fitted / "result.zarr"), "--truth", str(bad)]) == 2
     assert "not encoded (n + 1) / 2" in capsys.readouterr().err
+
+
+def test_reference_photos_in_a_truth_folder_are_scored(fitted, tmp_path, capsys):
+    """references.yaml lists photos with their camera and disk: the result relit as each was taken
+    against it, as `relight --compare` scores it; a photo of the simulator's relighting set scores
+    what evaluate's own relit PSNR gives for that view and light."""
+    import shutil
+
+    import yaml
+
+    from paper_repro.simulate.capture import LIGHTS
+
+    cap = store.open_capture(fitted / "cap.zarr")
+    truth = tmp_path / "maps"
+    shutil.copytree(fitted / "maps", truth)
+    view = list(cap.attrs["views"]).index("grazing")  # the capture's screen, another camera
+    photo_io.write_exr(truth / "grazing.exr", cap.relight.values[view, 1])
+    at = cap.attrs
+    entry = {"file": "grazing.exr", "camera": list(at["views"]["grazing"]["E"]), "disk": list(LIGHTS[1]),
+             "black_level": at["display"]["black_level"], "ambient": at["camera"]["ambient"]}
+    (truth / "references.yaml").write_text(yaml.safe_dump({"photos": [entry]}))
+    assert cli.main(["evaluate", str(fitted / "result.zarr"), "--truth", str(truth)]) == 0
+    db = json.loads(capsys.readouterr().out)["reference_psnr_db"]["grazing.exr"]
+    res = evaluate.truth_result(cap, MonitorEmission(1 / 1.5))  # what result.zarr holds
+    own = evaluate.relight_renderings(res, cap)[view, 1]
+    assert db == pytest.approx(evaluate.render.psnr(own, cap.relight.values[view, 1]), abs=0.05)
+    assert tuple(evaluate.RELIGHT_FRESNEL) == ("schlick", "none", "capture")  # the relight command's --fresnel choices
+    (truth / "references.yaml").write_text(yaml.safe_dump({"photos": [{**entry, "camera": [0, 0, -1]}]}))
+    assert cli.main(["evaluate", str(fitted / "result.zarr"), "--truth", str(truth)]) == 2
+    assert "photo 1: camera must be X Y Z above the sample plane" in capsys.readouterr().err
+    (truth / "references.yaml").write_text(yaml.safe_dump({"photos": [{**entry, "file": "missing.exr"}]}))
+    assert cli.main(["evaluate", str(fitted / "result.zarr"), "--truth", str(truth)]) == 2
+    assert "no such photo" in capsys.readouterr().err
