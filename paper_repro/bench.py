@@ -28,7 +28,11 @@ import argparse
 import json
 import os
 import platform
+import subprocess
+import sys
+import tempfile
 import time
+import warnings
 from pathlib import Path
 
 import jax
@@ -140,8 +144,6 @@ def bench_simulate(sample: str, size: int, keep: Path | None = None) -> dict:
     """Wall time and peak memory of one whole simulated capture (all photos, relighting views and
     the calibration photo) written to a store, in a fresh process so that its peak memory is its own.
     The store is kept in folder ``keep`` (as ``SAMPLE_SIZE.zarr``, replacing one there) if given."""
-    import subprocess
-    import sys
 
     out = f"{str(keep)!r} + '/{sample}_{size}.zarr'" if keep else "tmp.name + '/c.zarr'"
     code = (
@@ -178,9 +180,8 @@ def bench_lm(P: int = 4096, steps=(4, 8, 16), repeat: int = 2) -> dict:
     Levenberg-Marquardt vmapped over pixels, each with the same residual (data x 160 and App. E's
     point priors) and the same iteration budgets. Reported: time, median final cost, and the
     share of pixels within 1% of the best cost any solver found."""
-    import warnings
 
-    import optimistix as optx
+    import optimistix as optx  # lazy: benchmark only
 
 
     pre, data, pri, theta0, _ = _lm_problem(P)
@@ -202,7 +203,7 @@ def bench_lm(P: int = 4096, steps=(4, 8, 16), repeat: int = 2) -> dict:
         ox = jax.jit(jax.vmap(lambda th, a, b, c: optx.least_squares(residual, solver, th, args=(a, b, c), max_steps=n, throw=False).value))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            import jaxopt
+            import jaxopt  # lazy: benchmark only (it warns on import)
 
             jo_solver = jaxopt.LevenbergMarquardt(residual_fun=lambda th, a, b, c: residual(th, (a, b, c)), maxiter=n, tol=1e-12)
         jo = jax.jit(jax.vmap(lambda th, a, b, c: jo_solver.run(th, a, b, c).params))
@@ -218,9 +219,6 @@ def bench_lm(P: int = 4096, steps=(4, 8, 16), repeat: int = 2) -> dict:
 def _cold_and_warm(code: str) -> tuple[dict, dict]:
     """Run the Python ``code`` (which prints one JSON line last) in two fresh processes sharing an
     empty compilation cache: the first compiles (``cold``), the second loads (``warm``)."""
-    import subprocess
-    import sys
-    import tempfile
 
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "PAPER_REPRO_JAX_CACHE": cache}

@@ -19,10 +19,13 @@ truth: the error at the estimator's own minimum, which camera noise sets).
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
+import jax.numpy as jnp
 import numpy as np
 import xarray as xr
+import yaml
 
 from . import model, render
 from .capture.photo_io import read_photo
@@ -74,7 +77,6 @@ def map_metrics(result: xr.Dataset | dict, truth: xr.Dataset, valid=None) -> dic
 
 def held_out_error(theta, ds: xr.Dataset, emission) -> float:
     """Median over pixels of the held-out frequencies' prediction error relative to the DC (see module doc)."""
-    import jax.numpy as jnp
 
 
     held = np.flatnonzero(ds.held_out.values == 1)
@@ -159,7 +161,6 @@ def load_references(folder: Path, shape) -> list[dict]:
     """The reference photos of a truth folder (:data:`REFERENCES`), each entry with its image
     under ``photo``; [] without the file. Raises :class:`~paper_repro.errors.UserError` naming what
     is wrong."""
-    import yaml
 
     f = folder / REFERENCES
     if not f.exists():
@@ -348,7 +349,6 @@ def truth_result(truth: xr.Dataset, emission, theta=None) -> xr.Dataset:
     """The ground-truth maps as a result Dataset (the capture's geometry, the calibrated
     ``emission``): :func:`relight_psnr` of it is what a perfect fit would score. ``theta``
     (N*N, 10): other unknowns in their place (e.g. a fit started at the truth)."""
-    import dataclasses
 
 
     attrs = {"capture": {k: truth.attrs[k] for k in ("sample", "size", "seed") if k in truth.attrs}, "setup": truth.attrs["setup"],

@@ -16,6 +16,7 @@ metrics and renderings, default ``results/``).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -109,7 +110,6 @@ class Workspace:
 
     def _camera(self) -> dict:
         """The simulator's camera at this size, as a capture store records it."""
-        import dataclasses
 
 
         return json.loads(json.dumps(dataclasses.asdict(Camera().at_size(self.size))))

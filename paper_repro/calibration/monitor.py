@@ -26,6 +26,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import xarray as xr
+from scipy.optimize import least_squares
+from tqdm.auto import tqdm
 
 from .. import model
 from ..capture.readers import measurements
@@ -61,8 +63,6 @@ def calibrate_monitor(ds: xr.Dataset, reference_albedo: float = 1.0, n_pixels: i
 
     Returns the emission and a report (relative RMS residual before and after, the pixels used,
     the residual and Jacobian evaluations)."""
-    from scipy.optimize import least_squares
-    from tqdm.auto import tqdm
 
 
     if not reference_albedo > 0:

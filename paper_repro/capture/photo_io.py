@@ -42,7 +42,7 @@ class ImportError_(UserError):
 
 def write_exr(path, image) -> None:
     """Write a float image (H, W) or (H, W, 3) as a linear float32 EXR."""
-    import OpenEXR
+    import OpenEXR  # lazy: only EXR files need it
 
     a = np.ascontiguousarray(np.asarray(image, dtype=np.float32))
     channels = {"RGB": a} if a.ndim == 3 else {"Y": a}
@@ -53,7 +53,7 @@ def read_photo(path) -> np.ndarray:
     """Read a linear photo (H, W, 3) float32 from EXR or 16-bit TIFF (scaled to [0, 1])."""
     path = Path(path)
     if path.suffix.lower() == ".exr":
-        import OpenEXR
+        import OpenEXR  # lazy: only EXR files need it
 
         try:
             ch = OpenEXR.File(str(path)).channels()
@@ -68,7 +68,7 @@ def read_photo(path) -> np.ndarray:
         else:
             raise ImportError_(f"{path.name}: EXR has channels {sorted(ch)}, expected RGB or Y")
         return np.asarray(img, dtype=np.float32)
-    import tifffile
+    import tifffile  # lazy: only TIFF files need it
 
     try:
         img = tifffile.imread(path)

@@ -62,7 +62,7 @@ def _srgb(x) -> np.ndarray:
 
 
 def _png(path: Path, img) -> None:
-    from PIL import Image
+    from PIL import Image  # lazy: only PNG files need it
 
     Image.fromarray(np.round(np.clip(img, 0, 1) * 255).astype(np.uint8), mode="RGB").save(path)
 

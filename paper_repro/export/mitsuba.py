@@ -334,7 +334,7 @@ def write_scene(ds, out_dir, *, fresnel: str = "dielectric", view=None, light=No
 
 def render_scene(path, spp: int | None = None, seed: int = 0) -> np.ndarray:
     """Render a scene file with Mitsuba 3's ``scalar_rgb`` variant: (H, W, 3) float64 linear."""
-    import mitsuba as mi
+    import mitsuba as mi  # lazy: Mitsuba takes seconds to load
 
     mi.set_variant("scalar_rgb")
     scene = mi.load_file(str(path))
@@ -347,7 +347,7 @@ def render_points(path, points, origin, spp: int = 1024, seed: int = 0) -> np.nd
     a scene file, one Mitsuba ``radiancemeter`` along each ray from ``origin`` through a point
     (``scalar_rgb``): point samples, as the project's renderer and the simulator's photos are
     (a camera's box-filtered pixel is the mean over its area instead)."""
-    import mitsuba as mi
+    import mitsuba as mi  # lazy: Mitsuba takes seconds to load
 
     mi.set_variant("scalar_rgb")
     scene = mi.load_file(str(path))

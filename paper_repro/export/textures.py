@@ -217,7 +217,7 @@ def header(ds, comment: str, colour: bool) -> dict:
 def write_exr(path, image, attrs: dict | None = None) -> None:
     """A linear float32 EXR (RGB for (H, W, 3), Y for (H, W)), ZIP-compressed, with extra header
     ``attrs`` (str, float or the 8-float ``chromaticities``)."""
-    import OpenEXR
+    import OpenEXR  # lazy: only EXR files need it
 
     a = np.ascontiguousarray(np.asarray(image, dtype=np.float32))
     if a.ndim not in (2, 3) or (a.ndim == 3 and a.shape[-1] != 3):

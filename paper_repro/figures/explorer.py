@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import html
 import io
 import time
 import traceback
@@ -43,7 +44,11 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import matplotlib
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import LogNorm
+from matplotlib.figure import Figure
 
 from .. import model
 from ..capture.readers import sample_points, setup_of
@@ -177,7 +182,7 @@ def _lobe_function(data: Dataset):
 
 def _in_kernel() -> bool:
     try:
-        from IPython import get_ipython
+        from IPython import get_ipython  # lazy: only in a notebook
     except ImportError:
         return False
     ip = get_ipython()
@@ -186,11 +191,10 @@ def _in_kernel() -> bool:
 
 def _new_figure(canvas: str, figsize):
     """A figure on an ipympl canvas widget (``"ipympl"``) or on Agg (``"image"``, ``"agg"``)."""
-    from matplotlib.figure import Figure
 
     fig = Figure(figsize=figsize, layout="constrained")
     if canvas == "ipympl":
-        from ipympl.backend_nbagg import Canvas, FigureManager
+        from ipympl.backend_nbagg import Canvas, FigureManager  # lazy: only in a notebook
 
         c = Canvas(fig)
         with warnings.catch_warnings():  # ipympl's toolbar passes its canvas on to traitlets, which warns
@@ -199,7 +203,6 @@ def _new_figure(canvas: str, figsize):
         c.header_visible = False
         c.toolbar_position = "left"
     else:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
 
         FigureCanvasAgg(fig)
     return fig
@@ -236,7 +239,7 @@ class Explorer:
 
     def __init__(self, ws, name: str = "mix", at=None, direction: str = "x", k: int = 10,
                  view: str = "measured", canvas: str = "auto", figsize=(16, 7.5), datasets=None):
-        import ipywidgets as widgets
+        import ipywidgets as widgets  # lazy: only in a notebook
 
         self.ws = ws
         self.datasets = tuple(SAMPLES + FAILURES if datasets is None else datasets)
@@ -497,7 +500,6 @@ class Explorer:
         return handler
 
     def _error(self) -> None:
-        import html
 
         tb = traceback.format_exc()
         self.errors.append(tb)
@@ -536,7 +538,6 @@ class Explorer:
     # --- the figure ---------------------------------------------------------------------------
     def _build(self, data: Dataset) -> None:
         """Make every panel and artist once, with placeholder data of the right shapes."""
-        from matplotlib.colors import LogNorm
 
         fig = self.figure
         top, bottom = fig.subfigures(2, 1, height_ratios=[1.15, 1.0])
@@ -548,7 +549,6 @@ class Explorer:
         self._im_mag = ax.imshow(blank, cmap="magma", norm=LogNorm(1e-3, 1.0), interpolation="nearest")
         top.colorbar(self._im_mag, ax=ax, shrink=0.7)
         ax = self._ax_phase = top.add_subplot(gs_top[1])
-        import matplotlib
 
         cmap = matplotlib.colormaps["twilight"].with_extremes(bad="0.8")
         self._im_phase = ax.imshow(np.zeros((N, M)), cmap=cmap, vmin=-np.pi, vmax=np.pi, interpolation="nearest")

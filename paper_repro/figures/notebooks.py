@@ -40,7 +40,7 @@ def sources(names=()) -> list[Path]:
 
 def build(src: Path):
     """The notebook (nbformat node) of a percent-format source, with the python3 kernel."""
-    import jupytext
+    import jupytext  # lazy: only to run notebooks
 
     nb = jupytext.read(src)
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
@@ -65,8 +65,8 @@ def strip_images(nb):
 
 def run(src: Path, out_dir: Path, timeout: int = 1800) -> Path:
     """Execute ``src`` in ``notebooks/`` and write it with its text outputs to ``out_dir``."""
-    import nbformat
-    from nbclient import NotebookClient
+    import nbformat  # lazy: only to run notebooks
+    from nbclient import NotebookClient  # lazy: only to run notebooks
 
 
     prefix = src.name[:3]  # 'NN_', or 'mNN' for the method series

@@ -25,7 +25,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import LogNorm, Normalize
 
 from .. import evaluate
 from ..render import psnr, to_srgb
@@ -226,8 +229,6 @@ def grid(rows, row_labels=None, size: float = 1.9, title: str | None = None, col
     colour bar, or with ``column_colorbars`` one per column under it (the panels of a column
     then share the colour range of its last scalar panel). Returns the matplotlib figure (all
     figures 6-11)."""
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import LogNorm, Normalize
 
     rows = [list(r) for r in rows]
     if not rows or not any(rows):
@@ -268,7 +269,6 @@ def grid(rows, row_labels=None, size: float = 1.9, title: str | None = None, col
             else:
                 ax.imshow(p.image, interpolation="nearest")
             if j in barred and not (p.scalar and p.colorbar):
-                from matplotlib.cm import ScalarMappable
 
                 fig.colorbar(ScalarMappable(), ax=ax, shrink=colorbar_shrink, pad=0.02).ax.set_visible(False)
             if p.title:

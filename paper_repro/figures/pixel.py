@@ -18,6 +18,7 @@ from typing import NamedTuple
 
 import jax.numpy as jnp
 import numpy as np
+from scipy import ndimage
 
 from .. import model
 from ..capture.readers import measurements, sample_points, setup_of
@@ -253,7 +254,6 @@ POINT_NAMES = {"P1": "moderate gloss", "P2": "diffuse", "P3": "dull gloss", "P4"
 def _uniform(*maps, tol: float = 0.05) -> np.ndarray:
     """Pixels whose 3 x 3 neighbourhood has (within ``tol``) the same value in every map: inside a
     material, not on an antialiased edge or a thin line."""
-    from scipy import ndimage
 
     ok = np.ones(maps[0].shape, bool)
     for m in maps:
@@ -266,7 +266,6 @@ def _interior_best(score, valid, rel_tol=0.02):
     """The pixel (y, x) among the best-scoring ones (within ``rel_tol`` of the best valid score)
     that lies deepest inside their region (largest distance to its edge), so that it stays away
     from material boundaries at any resolution."""
-    from scipy import ndimage
 
     if not valid.any():
         raise ValueError("no pixel satisfies the selection rule")

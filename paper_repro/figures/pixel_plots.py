@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 import numpy as np
+from matplotlib.colors import LogNorm
 
 from .. import model
 from ..capture.readers import sample_points, setup_of
@@ -78,7 +79,6 @@ def draw_pixel(fig, ds, res, emission: MonitorEmission, y: int, x: int, name: st
             ax.legend(fontsize=7, loc="lower left")
     ax = fig.add_subplot(gs[0, 2:])
     hx, hy = setup.half_extent
-    from matplotlib.colors import LogNorm
 
     xs, ys = np.linspace(-hx, hx, 385), np.linspace(-hy, hy, 217)
     X = np.stack(np.meshgrid(xs, ys), -1)

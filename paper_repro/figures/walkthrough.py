@@ -14,6 +14,7 @@ import math
 
 import jax.numpy as jnp
 import numpy as np
+import xarray as xr
 
 from .. import fit, model
 from ..capture import readers
@@ -328,7 +329,6 @@ def truth_at(ds, width: int):
     ``width`` x ``width`` pixels, block means as :func:`paper_repro.capture.readers.downsample` makes the
     measurements (sigma averaged in log, normals renormalised): the truth a fit at that width is
     scored against (:func:`paper_repro.evaluate.map_metrics`). ``ds`` itself at its own width."""
-    import xarray as xr
 
     N = ds.sizes["y"]
     if width == N:

@@ -22,8 +22,10 @@ import time
 import warnings
 from pathlib import Path
 
+import dask
 import numpy as np
 import xarray as xr
+from tqdm.auto import tqdm
 
 from .. import model
 from ..capture import store
@@ -183,8 +185,6 @@ def reconstruct(ds: xr.Dataset, emission: MonitorEmission, cfg: FitConfig = FitC
 
 
 def _reconstruct(ds, full: Measurements, emission, cfg: FitConfig, out, overwrite, progress, client, work: WorkDir | None) -> xr.Dataset:
-    import dask
-    from tqdm.auto import tqdm
 
 
     timings = {}

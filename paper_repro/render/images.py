@@ -12,7 +12,7 @@ from ..capture.photo_io import write_exr as _write
 def to_srgb(linear, exposure: float = 1.0) -> np.ndarray:
     """Display encoding: ``linear * exposure`` clipped to [0, 1] and sRGB-encoded (IEC 61966-2-1,
     ``colour.cctf_encoding``), float in [0, 1]."""
-    import colour
+    import colour  # lazy: colour-science takes seconds to import
 
     x = np.clip(np.asarray(linear, dtype=np.float64) * float(exposure), 0.0, 1.0)
     return np.asarray(colour.cctf_encoding(x, function="sRGB"))

@@ -81,6 +81,7 @@ Not modelled: the screen's black level and room light (add them by linearity: re
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Mapping
 
@@ -344,7 +345,6 @@ def _view_setup(setup: Setup, view) -> Setup:
     E = np.asarray(view, dtype=np.float64)
     if E.shape != (3,):
         raise ValueError(f"view must be a Setup or a camera position (3,), got shape {E.shape}")
-    import dataclasses
 
     return dataclasses.replace(setup, E=E, name=f"{setup.name}+camera")
 

@@ -22,8 +22,11 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import dask.array as da
 import numpy as np
 import xarray as xr
+import zarr
+from tqdm.auto import tqdm
 
 from ..capture import store
 from ..capture.store import PHOTO_KINDS, SCHEMA_VERSION
@@ -107,7 +110,6 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
     capture store atomically (:func:`paper_repro.capture.store.atomic`), the photos and spectra band by
     band of ``store.CHUNK`` rows as they are rendered (memory bounded by one band), and the
     opened store is returned."""
-    from tqdm.auto import tqdm
 
     sample = samples.make(name, size, seed)
     camera = camera.at_size(size)
@@ -178,7 +180,6 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
         bands(put)
         bar.close()
         return ds.assign({k: (ds[k].dims, v, ds[k].attrs) for k, v in arrays.items()})
-    import zarr
 
     with store.atomic(out, overwrite) as tmp:
         ds = store.describe(ds)
@@ -196,7 +197,6 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
 
 def _dataset(name, sample, size, seed, setup, disp, camera, quad, photos, views, grid, normal, relight, calibration, freqs, shape):
     """The capture Dataset with its photos and spectra still to be filled (lazy zeros)."""
-    import dask.array as da
 
     F = len(photos.frequencies)
     n_capture = len(patterns.capture_frequencies())
