@@ -31,8 +31,8 @@ environment (permissions, a full disk) prints one ``error: ...`` line and exits 
 Ctrl-C exits with status 130 at once; any other exception is a bug and keeps its traceback.
 
 One module: the parser and one short handler per subcommand, each handler calling the library
-(the work itself lives in the stage packages); the handlers import lazily, so that ``--help`` and
-the argument checks answer before JAX loads.
+(the work itself lives in the stage packages); the handlers import what they use when they run,
+so that ``--help`` and the argument checks answer without loading the fit, xarray or zarr.
 """
 
 from __future__ import annotations
