@@ -27,6 +27,7 @@ import time
 from pathlib import Path
 
 from . import evaluate
+from .fit import FitConfig
 from .pipeline import ROOT, SAMPLES, Workspace
 from .simulate.samples import MATERIALS
 
@@ -79,14 +80,14 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     ws = Workspace(size=args.size, progress=True)
     rows = {}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
     for name in args.names or SAMPLES + MATERIALS:
         rows[name] = sample_row(ws, name)
         print(format_row(name, rows[name]), flush=True)
+        report = {"size": args.size, "lobe": FitConfig().lobe, "goals": GOALS, "samples": rows, "goals_met": {k: goals_met(r) for k, r in rows.items()},
+                  "outside_model_family": [k for k in rows if k in MATERIALS]}
+        args.out.write_text(json.dumps(report, indent=1))  # after every sample: a long run keeps what it has measured
     print("* misses the goal; PSNR per view: " + "/".join(next(iter(rows.values()))["relight_psnr_db"]) + " (dB, the worst light)")
-    report = {"size": args.size, "goals": GOALS, "samples": rows, "goals_met": {k: goals_met(r) for k, r in rows.items()},
-              "outside_model_family": [k for k in rows if k in MATERIALS]}
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(report, indent=1))
     print(f"wrote {args.out}")
     return 0
 
