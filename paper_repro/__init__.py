@@ -1,16 +1,20 @@
 """paper_repro: a reproducible toolkit for Aittala, Weyrich & Lehtinen (2013),
 "Practical SVBRDF Capture In The Frequency Domain", ACM TOG 32(4) (SIGGRAPH 2013).
 
-One module per concept of the paper (see README.md for the map):
+One package per stage of the paper's pipeline, one module per concept inside (README.md has the map):
 
-- :mod:`paper_repro.model.setup`      screen frame, camera and sample plane (Sec. 4.1, App. A)
-- :mod:`paper_repro.model.gaussians`  closed-form 2-D Gaussian algebra (Sec. 6)
-- :mod:`paper_repro.model.emission`   monitor emission and response linearisation (Sec. 4.2)
-- :mod:`paper_repro.model.patterns`   window, frequency set, phase patterns (Sec. 4.3, 8)
-- :mod:`paper_repro.model.diffuse`    1/D^4 as three Gaussians, affine factor (Sec. 5.1, App. B)
-- :mod:`paper_repro.model.specular`   two-lobe half-vector model (Sec. 5.2, App. C)
-- :mod:`paper_repro.model.fresnel`    Schlick's approximation, F0 = 0.06 (Sec. 5.2)
-- :mod:`paper_repro.model`      the predicted spectrum, Eq. (9)-(12)
+- :mod:`paper_repro.model`        the image formation model (Sec. 4-6, App. A-C)
+- :mod:`paper_repro.capture`      capture stores, photos in and out, the fit's readers (Sec. 4.3, 8)
+- :mod:`paper_repro.calibration`  the monitor's emission and the geometry (Sec. 4.2, App. A)
+- :mod:`paper_repro.fit`          the reconstruction (Sec. 7, App. D, E)
+- :mod:`paper_repro.render`       the maps under new light and views (Sec. 5.3, 8)
+- :mod:`paper_repro.simulate`     the capture simulator (the ground truth)
+- :mod:`paper_repro.export`       the maps for other renderers (EXR, Mitsuba 3, glTF)
+- :mod:`paper_repro.figures`      what the notebooks draw with
+
+and on top of them :mod:`~paper_repro.evaluate`, :mod:`~paper_repro.pipeline`,
+:mod:`~paper_repro.accuracy`, :mod:`~paper_repro.diagnosis`, :mod:`~paper_repro.bench` and the
+command line (:mod:`~paper_repro.cli`).
 """
 
 __version__ = "0.1.0"
