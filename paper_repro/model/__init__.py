@@ -14,40 +14,56 @@ Modules, in the order the paper builds them:
 - :mod:`~paper_repro.model.quadrature`   the same spectra by numerical integration (the check)
 - :mod:`~paper_repro.model.blocks`       fixed-size pixel blocks (one compiled shape per program)
 
-The package exports :mod:`~paper_repro.model.image_formation`'s API (``model.precompute``,
+The package exports :mod:`~paper_repro.model.image_formation`'s API (imported on first use) (``model.precompute``,
 ``model.spectrum``, the parameter vector's layout ``model.UNKNOWNS``, ``model.pack``, ...).
 """
 
-from .image_formation import (
-    A_D,
-    A_S,
-    ALBEDOS,
-    LOG_GAMMA_M1,
-    LOG_SIGMA,
-    N_UNKNOWNS,
-    N_X,
-    N_Y,
-    NORMAL_XY,
-    SPECULAR_LOBES,
-    UNKNOWNS,
-    GeometricJacobian,
-    PixelGeometry,
-    Precomputed,
-    Q,
-    ScreenFrame,
-    diffuse_spectrum,
-    geometric_jacobian,
-    geometric_spectra,
-    geometry_terms,
-    lobe_strength,
-    pack,
-    precompute,
-    primal,
-    primal_terms,
-    spectrum,
-    spectrum_and_jacobian,
-    specular_spectrum,
-    specular_transform_params,
-    tangent_normal,
-    unpack,
-)
+import importlib
+
+__all__ = [
+    "A_D",
+    "A_S",
+    "ALBEDOS",
+    "LOG_GAMMA_M1",
+    "LOG_SIGMA",
+    "N_UNKNOWNS",
+    "N_X",
+    "N_Y",
+    "NORMAL_XY",
+    "SPECULAR_LOBES",
+    "UNKNOWNS",
+    "GeometricJacobian",
+    "PixelGeometry",
+    "Precomputed",
+    "Q",
+    "ScreenFrame",
+    "diffuse_spectrum",
+    "geometric_jacobian",
+    "geometric_spectra",
+    "geometry_terms",
+    "lobe_strength",
+    "pack",
+    "precompute",
+    "primal",
+    "primal_terms",
+    "spectrum",
+    "spectrum_and_jacobian",
+    "specular_spectrum",
+    "specular_transform_params",
+    "tangent_normal",
+    "unpack",
+]
+
+
+def __getattr__(name):
+    """The image formation API, imported on first use (PEP 562), so that importing one module of
+    this package (the simulator imports ``setup``, ``patterns`` and Smith's G1) does not load the
+    analytic model."""
+    if name in __all__:
+        return getattr(importlib.import_module(".image_formation", __name__), name)
+    try:  # a submodule, as an eager import of the API would have made it an attribute
+        return importlib.import_module(f".{name}", __name__)
+    except ModuleNotFoundError as exc:
+        if exc.name != f"{__name__}.{name}":
+            raise
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None

@@ -2,6 +2,8 @@
 independence from the analytic model, samples, stores and the command line."""
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 import jax.numpy as jnp
@@ -34,6 +36,11 @@ def test_simulator_does_not_import_the_analytic_model():
                 offenders.append(f"{f.name}: the model package")
     assert offenders == []
     assert len(list((ROOT / "paper_repro" / "simulate").glob("*.py"))) >= 6
+    code = ("import sys, paper_repro.simulate.capture, paper_repro.simulate.calibration_photo; "
+            "print(*sorted(m for m in sys.modules if m.startswith('paper_repro.model.')))")
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    # nor loaded through a package (Gaussian algebra comes with the patterns' window, not a model term)
+    assert not {f"paper_repro.model.{m}" for m in forbidden - {"gaussians"}} & set(loaded), loaded
 
 
 def test_beckmann_is_normalised_and_matches_the_half_vector_gaussian():
