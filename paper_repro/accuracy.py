@@ -36,14 +36,16 @@ GOALS = {"normal_median_deg": 1.5, "a_d_median_rel": 0.05, "a_s_median_rel": 0.1
 bounds for PSNR: the capture view, and every new view)."""
 
 
-def sample_row(ws: Workspace, name: str) -> dict:
-    """One sample's metrics (fit, cached in ``ws``), its floors and its fit time."""
-    metrics = ws.metrics(name)
+def sample_row(ws: Workspace, name: str, placements=()) -> dict:
+    """One sample's metrics (fit, cached in ``ws``), its floors and its fit time; with
+    ``placements`` (azimuths, degrees), of the fit with those screen placements too
+    (:mod:`paper_repro.fit.placements`), whose from-truth floor is then the joint one."""
+    metrics = ws.metrics(name, placements)
     truth, emission = ws.capture(name), ws.monitor(ws.screen(name))
     t = time.perf_counter()
     psnr = evaluate.relight_psnr(evaluate.truth_result(truth, emission), truth, emission)
-    floor = evaluate.from_truth(truth, emission)
-    return {**metrics, "fit_s": ws.result(name).attrs["timings_s"]["total"], "floors_s": time.perf_counter() - t,
+    floor = evaluate.from_truth(truth, emission, more=[ws.placement(name, a) for a in placements])
+    return {**metrics, "fit_s": ws.result(name, placements).attrs["timings_s"]["total"], "floors_s": time.perf_counter() - t,
             "truth_psnr_db": {v: p["min"] for v, p in psnr.items()}, "from_truth": floor}
 
 
@@ -76,6 +78,8 @@ def main(argv=None) -> int:
                                              "and score them against the truth.")
     ap.add_argument("--size", type=int, default=256)
     ap.add_argument("--out", type=Path, default=ROOT / "figures" / "accuracy_256.json")
+    ap.add_argument("--placement", type=float, action="append", default=[], metavar="AZIMUTH",
+                    help="also fit each sample with its screen turned by AZIMUTH degrees (a second screen placement; repeatable)")
     ap.add_argument("names", nargs="*", help="samples (default: the six datasets, then the material samples)")
     args = ap.parse_args(argv)
     ws = Workspace(size=args.size, progress=True)
@@ -84,8 +88,12 @@ def main(argv=None) -> int:
     for name in args.names or SAMPLES + MATERIALS:
         rows[name] = sample_row(ws, name)
         print(format_row(name, rows[name]), flush=True)
+        if args.placement:
+            key = ws.key(name, args.placement)
+            rows[key] = sample_row(ws, name, tuple(args.placement))
+            print(format_row(key, rows[key]), flush=True)
         report = {"size": args.size, "lobe": FitConfig().lobe, "goals": GOALS, "samples": rows, "goals_met": {k: goals_met(r) for k, r in rows.items()},
-                  "outside_model_family": [k for k in rows if k in MATERIALS]}
+                  "outside_model_family": [k for k in rows if k.split("+")[0] in MATERIALS]}
         args.out.write_text(json.dumps(report, indent=1))  # after every sample: a long run keeps what it has measured
     print("* misses the goal; PSNR per view: " + "/".join(next(iter(rows.values()))["relight_psnr_db"]) + " (dB, the worst light)")
     print(f"wrote {args.out}")

@@ -173,9 +173,14 @@ def _positive(name: str, value, minimum: int = 1) -> None:
 def _simulate(args) -> int:
     from .simulate.capture import simulate
 
+    from .model.setup import PRESETS, turned_screen
+    from .simulate.samples import make
+
     _positive("--size", args.size, 8)
     out = output(args.out, "capture", args.overwrite)
-    simulate(args.name, args.size, seed=args.seed, progress=not args.quiet, out=out, overwrite=args.overwrite)
+    setup = turned_screen(PRESETS[make(args.name, 8).setup](), args.screen_azimuth) if args.screen_azimuth else None
+    simulate(args.name, args.size, seed=args.seed, progress=not args.quiet, out=out, overwrite=args.overwrite, setup=setup,
+             noise_seed=args.noise_seed)
     print(f"wrote {out}")
     return 0
 
@@ -275,8 +280,9 @@ def _fit(args) -> int:
     from .fit.results import valid_map
 
     _positive("--per-pixel-size", args.per_pixel_size)
-    out = output(args.out, "result", args.overwrite, inputs=(args.store, args.monitor))
+    out = output(args.out, "result", args.overwrite, inputs=(args.store, args.monitor, *args.placement))
     ds = open_capture(args.store)
+    more = [open_capture(p) for p in args.placement]
     emission = load_emission(args.monitor)
     if not args.force_monitor:
         check_screen(args.monitor, ds.attrs["setup"])
@@ -286,7 +292,7 @@ def _fit(args) -> int:
     stage_plan(ds.sizes["y"], cfg)
     client = None if args.scheduler is None else _connect(args.scheduler)
     try:
-        res = reconstruct(ds, emission, cfg, out=out, overwrite=args.overwrite, progress=not args.quiet, client=client)
+        res = reconstruct(ds, emission, cfg, out=out, overwrite=args.overwrite, progress=not args.quiet, client=client, more=more)
     finally:
         if client is not None:
             client.close()
@@ -446,6 +452,9 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("name", choices=sorted(GENERATORS), help="sample to capture")
     s.add_argument("--size", type=int, default=128, help="pixels per side, >= 8 (default 128)")
     s.add_argument("--seed", type=int, default=0, help="random seed of the sample and the camera noise (default 0)")
+    s.add_argument("--screen-azimuth", type=float, default=0.0, metavar="DEG",
+                   help="turn the screen by DEG degrees about the sample's normal, the camera fixed (a second screen placement)")
+    s.add_argument("--noise-seed", type=int, default=None, help="seed of the camera noise (default: from --seed; give a second placement another)")
     s.add_argument("--out", required=True, help="output capture store (directory, .zarr)")
     s.add_argument("--overwrite", action="store_true", help=over)
     s.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -494,6 +503,8 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("store", help="capture store")
     f.add_argument("--monitor", required=True, help="monitor calibration JSON of the capture's screen (paper-repro calibrate)")
     f.add_argument("--out", required=True, help="output result store (an interrupted fit resumes from OUT.partial)")
+    f.add_argument("--placement", action="append", default=[], metavar="STORE",
+                   help="a capture of the same sample with the screen elsewhere and the camera fixed, fitted jointly (repeatable)")
     f.add_argument("--per-pixel-size", type=int, default=None, help="resolution of the per-pixel stage, dividing the capture's (default 512)")
     f.add_argument("--basic-restarts", action="store_true",
                    help="restart only the pixels with unexplained data or a_d > 1, around their start (faster, less accurate; figures/README.md)")

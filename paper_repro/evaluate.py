@@ -32,7 +32,7 @@ from .capture.photo_io import read_photo
 from .capture.readers import measurements, sample_points, setup_of
 from .capture.store import open_capture, store_kind
 from .errors import UserError
-from .fit import FitConfig, fit_pixels, maps, results
+from .fit import FitConfig, fit_pixels, maps, placements, results
 from .fit.results import render_lobe, valid_map
 from .model import fresnel
 from .model.emission import MonitorEmission
@@ -357,16 +357,22 @@ def truth_result(truth: xr.Dataset, emission, theta=None) -> xr.Dataset:
     return results.result_dataset(maps(theta, measurements(truth)), truth.x.values, truth.y.values, attrs)
 
 
-def from_truth(truth: xr.Dataset, emission, iterations: int = 20) -> dict:
+def from_truth(truth: xr.Dataset, emission, iterations: int = 20, more=()) -> dict:
     """:func:`map_metrics` of the per-pixel stage (:func:`paper_repro.fit.fit_pixels`, no
     searches) started at the truth and run ``iterations`` LM steps at the data resolution: the
     minimum the per-pixel objective has near the truth for this capture's noise; with its relit
     PSNR per view (``relight_psnr_db``, the worst light: what the capture's data can tell a new
-    view, e.g. nothing of a lobe that never reflects the screen)."""
+    view, e.g. nothing of a lobe that never reflects the screen). With ``more``, captures of
+    other screen placements, the joint objective's (:func:`paper_repro.fit.placements.refine`)."""
 
     cfg = FitConfig(refit_fraction=None)
     m = measurements(truth, cfg.saturation)
-    theta = fit_pixels(m, truth_theta(truth), iterations, emission, cfg)
+    if more:
+        placements.check_placements(truth, more)
+        ms = [m] + [measurements(d, cfg.saturation) for d in more]
+        theta = placements.refine(ms, truth_theta(truth), iterations, emission, cfg, rows=max(1, cfg.chunk // m.Z.shape[0]))
+    else:
+        theta = fit_pixels(m, truth_theta(truth), iterations, emission, cfg)
     psnr = relight_psnr(truth_result(truth, emission, theta), truth, emission)
     return {**map_metrics(maps(theta, m), truth), "relight_psnr_db": {v: p["min"] for v, p in psnr.items()}}
 

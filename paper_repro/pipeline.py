@@ -8,6 +8,10 @@ builds its own data. ``make figures`` builds everything up front with a progress
 (``python -m paper_repro.pipeline``); ``make test`` does the same at a small size in ``build/``
 before nbval.
 
+A fit may also use other screen placements of the same sample (:mod:`paper_repro.fit.placements`):
+``ws.result("eco", placements=(90,))`` simulates the capture with the screen turned by 90 degrees
+(:func:`paper_repro.model.setup.turned_screen`) and fits both; its files carry ``+screen90``.
+
 The workspace comes from the environment: ``PAPER_REPRO_SIZE`` (pixels per side, default 128),
 ``PAPER_REPRO_DATA`` (captures, default ``data/``), ``PAPER_REPRO_RESULTS`` (calibrations, fits,
 metrics and renderings, default ``results/``).
@@ -31,6 +35,7 @@ from .calibration import calibrate_monitor, load_emission, save_emission
 from .capture.store import open_capture
 from .fit import FitConfig, code_fingerprint, reconstruct
 from .fit.results import open_result
+from .model.setup import PRESETS, turned_screen
 from .simulate import samples
 from .simulate.camera import Camera
 from .simulate.capture import simulate
@@ -47,6 +52,11 @@ REFERENCE_ALBEDO = 0.8
 """The simulated white paper's albedo (:func:`paper_repro.simulate.samples.paper`)."""
 FRESNEL_MODES = {"fresnel": True, "capture_fresnel": "capture"}
 """Renderings kept per dataset: Schlick at the new geometry, and frozen at the capture's (Fig. 10)."""
+
+
+PLACEMENT_NOISE_SEED = 7_000_001
+"""Camera noise seed of a simulated second screen placement (plus the azimuth in degrees): its
+noise is independent of the first capture's."""
 
 
 def _mtime(path: Path) -> float:
@@ -79,14 +89,22 @@ class Workspace:
     def monitor_path(self, screen: str) -> Path:
         return self.results / f"monitor_{screen}_{self.size}.json"
 
-    def result_path(self, name: str) -> Path:
-        return self.results / f"{name}_{self.size}.zarr"
+    def placement_path(self, name: str, azimuth: float) -> Path:
+        return self.data / f"{name}_{self.size}_screen{azimuth:g}.zarr"
 
-    def metrics_path(self, name: str) -> Path:
-        return self.results / f"{name}_{self.size}.metrics.json"
+    @staticmethod
+    def key(name: str, placements=()) -> str:
+        """``name``, with ``+screenA`` for each other screen placement A (degrees) of the fit."""
+        return name + "".join(f"+screen{a:g}" for a in placements)
 
-    def renders_path(self, name: str) -> Path:
-        return self.results / f"{name}_{self.size}.renders.npz"
+    def result_path(self, name: str, placements=()) -> Path:
+        return self.results / f"{self.key(name, placements)}_{self.size}.zarr"
+
+    def metrics_path(self, name: str, placements=()) -> Path:
+        return self.results / f"{self.key(name, placements)}_{self.size}.metrics.json"
+
+    def renders_path(self, name: str, placements=()) -> Path:
+        return self.results / f"{self.key(name, placements)}_{self.size}.renders.npz"
 
     def _say(self, text: str) -> None:
         if self.progress:
@@ -106,6 +124,23 @@ class Workspace:
         self._say(f"simulating {name} at {self.size}x{self.size} -> {path}")
         path.parent.mkdir(parents=True, exist_ok=True)
         simulate(name, self.size, progress=self.progress, out=path, overwrite=True)
+        return open_capture(path)
+
+    def placement(self, name: str, azimuth: float):
+        """The capture of sample ``name`` with its screen turned by ``azimuth`` degrees about the
+        sample's normal, the camera fixed (:func:`paper_repro.model.setup.turned_screen`), simulated
+        when missing or made with another camera."""
+
+        path = self.placement_path(name, azimuth)
+        if path.exists():
+            ds = open_capture(path)
+            if ds.attrs.get("camera") == self._camera():
+                return ds
+        self._say(f"simulating {name} at {self.size}x{self.size}, screen turned by {azimuth:g} degrees -> {path}")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        setup = turned_screen(PRESETS[self.screen(name)](), azimuth)
+        simulate(name, self.size, progress=self.progress, out=path, overwrite=True, setup=setup,
+                 noise_seed=PLACEMENT_NOISE_SEED + int(round(azimuth)))
         return open_capture(path)
 
     def _camera(self) -> dict:
@@ -132,28 +167,31 @@ class Workspace:
             save_emission(emission, path, report, setup=ds.attrs["setup"])
         return load_emission(path)
 
-    def result(self, name: str):
+    def result(self, name: str, placements=()):
         """The fitted maps of sample ``name`` (Sec. 7), refitted when the capture, the
         calibration, the fit's settings or its code (:func:`paper_repro.fit.code_fingerprint`)
-        changed."""
+        changed; with ``placements`` (azimuths in degrees) fitted with those screen placements too."""
 
         ds = self.capture(name)
+        more = [self.placement(name, a) for a in placements]
         emission = self.monitor(self.screen(name))
-        path = self.result_path(name)
-        if self.result_stale(name):
-            self._say(f"fitting {name}")
+        path = self.result_path(name, placements)
+        if self.result_stale(name, placements):
+            self._say(f"fitting {self.key(name, placements)}")
             path.parent.mkdir(parents=True, exist_ok=True)
-            reconstruct(ds, emission, out=path, overwrite=True, progress=self.progress)
+            reconstruct(ds, emission, out=path, overwrite=True, progress=self.progress, more=more)
         return open_result(path)
 
-    def result_stale(self, name: str) -> str | None:
-        """Why the fit of sample ``name`` must be made (again): missing, older than its capture or
-        its monitor calibration, or made with other settings or code; None when it is up to date."""
+    def result_stale(self, name: str, placements=()) -> str | None:
+        """Why the fit of sample ``name`` (with ``placements``) must be made (again): missing, older
+        than its captures or its monitor calibration, or made with other settings or code; None
+        when it is up to date."""
 
-        path = self.result_path(name)
+        path = self.result_path(name, placements)
         if not path.exists():
             return "missing"
-        if _mtime(path) < max(_mtime(self.capture_path(name)), _mtime(self.monitor_path(self.screen(name)))):
+        made_from = [self.capture_path(name), self.monitor_path(self.screen(name))] + [self.placement_path(name, a) for a in placements]
+        if _mtime(path) < max(_mtime(p) for p in made_from):
             return "older than its capture or calibration"
         settings = json.loads(json.dumps(FitConfig().as_dict(), default=str))
         attrs = open_result(path).attrs
@@ -161,27 +199,27 @@ class Workspace:
             return "other settings"
         return "other code" if attrs.get("code") != code_fingerprint() else None
 
-    def metrics(self, name: str) -> dict:
+    def metrics(self, name: str, placements=()) -> dict:
         """:func:`paper_repro.evaluate.evaluate` of the fit against the truth (cached JSON)."""
 
-        res = self.result(name)
-        path = self.metrics_path(name)
-        if _mtime(path) < _mtime(self.result_path(name)):
-            self._say(f"evaluating {name}")
+        res = self.result(name, placements)
+        path = self.metrics_path(name, placements)
+        if _mtime(path) < _mtime(self.result_path(name, placements)):
+            self._say(f"evaluating {self.key(name, placements)}")
             truth = self.capture(name)
             out = evaluate.evaluate(res, truth, relight=False)
-            out["relight_psnr_db"] = evaluate.psnr_table(self.renders(name)["fresnel"], truth)
+            out["relight_psnr_db"] = evaluate.psnr_table(self.renders(name, placements)["fresnel"], truth)
             path.write_text(json.dumps(out, indent=1))
         return json.loads(path.read_text())
 
-    def renders(self, name: str) -> dict:
+    def renders(self, name: str, placements=()) -> dict:
         """Relit renderings of the fit as the simulated relighting photos see them, (view, light,
         N, N, 3), under each of :data:`FRESNEL_MODES` (cached ``.npz``)."""
 
-        res = self.result(name)
-        path = self.renders_path(name)
-        if _mtime(path) < _mtime(self.result_path(name)):
-            self._say(f"rendering {name} under the relighting disks")
+        res = self.result(name, placements)
+        path = self.renders_path(name, placements)
+        if _mtime(path) < _mtime(self.result_path(name, placements)):
+            self._say(f"rendering {self.key(name, placements)} under the relighting disks")
             truth = self.capture(name)
             arrays = {key: evaluate.relight_renderings(res, truth, fresnel=mode) for key, mode in FRESNEL_MODES.items()}
             tmp = path.with_suffix(".tmp.npz")

@@ -11,12 +11,15 @@
 - :mod:`~paper_repro.fit.stages`          one stage's data, the coupled stages, the upsampling
   between stages, the maps of a solution (Sec. 7.1, 7.2)
 - :mod:`~paper_repro.fit.restarts`        the per-pixel stage and its restarts
+- :mod:`~paper_repro.fit.placements`      the per-pixel stage over several screen placements (this
+  project's capture extension)
 - :mod:`~paper_repro.fit.reconstruction`  all stages in order, resumable (:func:`reconstruct`)
 - :mod:`~paper_repro.fit.results`         the result store's schema
 
 The package exports their API (``fit.FitConfig``, ``fit.reconstruct``, ``fit.fit_pixels``, ...).
 """
 
+from . import placements
 from .config import FitConfig
 from .reconstruction import (
     FIT_SOURCES,

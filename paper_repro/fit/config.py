@@ -41,6 +41,8 @@ class FitConfig:
     ``neighbour_passes``  project   rounds of neighbour restarts
     ``uncertainty``       project   per-pixel standard deviations in the result
                                     (:mod:`paper_repro.fit.uncertainty`)
+    ``placement_iterations`` project LM steps of the joint per-pixel fit over several screen
+                                    placements (:mod:`paper_repro.fit.placements`; only with them)
     ``lobe``              both      ``"app_c"``: App. C's lobe (the paper's); ``"microfacet"``: the
                                     Beckmann microfacet lobe's moments (this project's default,
                                     :data:`paper_repro.model.SPECULAR_LOBES`)
@@ -69,6 +71,7 @@ class FitConfig:
     neighbour_fraction: float | None = 0.0005
     neighbour_passes: int = 2
     uncertainty: bool = True
+    placement_iterations: int = 60
     lobe: str = "microfacet"
 
     def __post_init__(self):

@@ -112,28 +112,59 @@ def project(theta: Float[Array, "... 10"]) -> Float[Array, "... 10"]:
     return theta
 
 
-def pixel_costs(theta: Float[Array, "P 10"], data: Data, pre: model.Precomputed, pri: Priors) -> Float[Array, " P"]:
-    """Per-pixel data + point-prior cost (P,)."""
-    r = model.spectrum(theta, pre, check=False) - data.Z
-    return jnp.sum(data.w * (r.real**2 + r.imag**2), axis=(1, 2)) + jnp.sum((theta - pri.mu) ** 2 * pri.inv_var, -1)
+def captures(data: Data | tuple, pre: model.Precomputed | tuple) -> tuple[tuple[Data, ...], tuple[model.Precomputed, ...]]:
+    """The measurements and geometry terms of one capture, or of several captures of the same
+    pixels (tuples of equal length, :mod:`paper_repro.fit.placements`), as tuples."""
+    if isinstance(data, Data):
+        return (data,), (pre,)
+    if isinstance(pre, model.Precomputed) or len(data) != len(pre) or not data:
+        raise ValueError("several captures need one Data and one Precomputed each (tuples of equal length)")
+    return tuple(data), tuple(pre)
 
 
-def normal_equations(theta: Float[Array, "P 10"], data: Data, pre: model.Precomputed, pri: Priors):
+def prior_cost(theta: Float[Array, "P 10"], pri: Priors) -> Float[Array, " P"]:
+    """The point priors' cost per pixel (P,) (App. E)."""
+    return jnp.sum((theta - pri.mu) ** 2 * pri.inv_var, -1)
+
+
+def pixel_costs(theta: Float[Array, "P 10"], data: Data | tuple, pre: model.Precomputed | tuple, pri: Priors) -> Float[Array, " P"]:
+    """Per-pixel data + point-prior cost (P,); over several captures (tuples, :func:`captures`)
+    the sum of their data terms, the priors counted once."""
+    cost = prior_cost(theta, pri)
+    for d, p in zip(*captures(data, pre)):
+        r = model.spectrum(theta, p, check=False) - d.Z
+        cost = cost + jnp.sum(d.w * (r.real**2 + r.imag**2), axis=(1, 2))
+    return cost
+
+
+def normal_equations(theta: Float[Array, "P 10"], data: Data | tuple, pre: model.Precomputed | tuple, pri: Priors):
     r"""Per-pixel cost (P,), half-gradient g (P, 10) and Gauss-Newton matrix
-    :math:`H = J^\top W J + \mathrm{diag}(\nu^{-2})` (P, 10, 10).
+    :math:`H = J^\top W J + \mathrm{diag}(\nu^{-2})` (P, 10, 10). Over several captures of the
+    same pixels (tuples, :func:`captures`) the data terms add,
+    :math:`H = \sum_k J_k^\top W_k J_k + \mathrm{diag}(\nu^{-2})`, and so do the costs and gradients.
 
-    Built from the compact Jacobian (:class:`paper_repro.model.GeometricJacobian`) without forming
+    Each data term is built from the compact Jacobian (:class:`paper_repro.model.GeometricJacobian`) without forming
     J (P, F, 3, 10): channel c predicts :math:`a_{d,c} D + a_{s,c} S`, so its derivatives are the
     six functions of frequency :math:`B_c = (D,\ S,\ a_{d,c}\,\partial_q D + a_{s,c}\,\partial_q S)`,
     and H holds their weighted inner products
     :math:`\langle B_u, B_v\rangle_c = \sum_f w_{fc}\,\mathrm{Re}(\bar B_u B_v)`: the albedo
     blocks are diagonal in c, the blocks of q = (log sigma, log(gamma-1), n_x, n_y) sum over c."""
+    cost, g = prior_cost(theta, pri), (theta - pri.mu) * pri.inv_var
+    H = jnp.broadcast_to(jnp.diag(pri.inv_var), theta.shape + theta.shape[-1:])
+    for d, p in zip(*captures(data, pre)):
+        terms = _data_normal_equations(theta, d, p)
+        cost, g, H = cost + terms[0], g + terms[1], H + terms[2]
+    return cost, g, H
+
+
+def _data_normal_equations(theta, data: Data, pre: model.Precomputed):
+    """One capture's data term of :func:`normal_equations`: its cost, half-gradient and J^T W J."""
     gj = model.geometric_jacobian(theta, pre, check=False)
     a_d, a_s = theta[:, model.A_D, None], theta[:, model.A_S, None]  # (P, 3, 1)
     D, S = gj.D[:, None], gj.S[:, None]  # (P, 1, F): channel-major, frequencies last
     w = jnp.swapaxes(data.w, 1, 2)  # (P, 3, F)
     r = a_d * D + a_s * S - jnp.swapaxes(data.Z, 1, 2)
-    cost = jnp.sum(w * (r.real**2 + r.imag**2), axis=(1, 2)) + jnp.sum((theta - pri.mu) ** 2 * pri.inv_var, -1)
+    cost = jnp.sum(w * (r.real**2 + r.imag**2), axis=(1, 2))
     B = [jnp.broadcast_to(D, r.shape), jnp.broadcast_to(S, r.shape)]
     B += [a_d * gj.dD[:, None, :, u] + a_s * gj.dS[:, None, :, u] for u in range(4)]
     dot = lambda x, y: jnp.sum(w * (x.real * y.real + x.imag * y.imag), -1)  # (P, 3)
@@ -148,7 +179,7 @@ def normal_equations(theta: Float[Array, "P 10"], data: Data, pre: model.Precomp
                          jnp.concatenate([jnp.swapaxes(Hdq, 1, 2), jnp.swapaxes(Hsq, 1, 2), Hqq], -1)], 1)
     gr = [dot(b, r) for b in B]
     g = jnp.concatenate([gr[0], gr[1], jnp.stack([gr[2 + u].sum(1) for u in range(4)], -1)], -1)
-    return cost, g + (theta - pri.mu) * pri.inv_var, H + jnp.diag(pri.inv_var)
+    return cost, g, H
 
 
 def _damped(H, lam):
@@ -169,13 +200,15 @@ def _freeze(g, H, frozen: tuple):
 
 
 @partial(jax.jit, static_argnames=("iterations", "frozen"))
-def lm_pixels(theta: Float[Array, "P 10"], data: Data, pre: model.Precomputed, pri: Priors, iterations: int, lam0: float = 1e-2, frozen: tuple = ()):
+def lm_pixels(theta: Float[Array, "P 10"], data: Data | tuple, pre: model.Precomputed | tuple, pri: Priors, iterations: int, lam0: float = 1e-2, frozen: tuple = ()):
     """``iterations`` independent LM steps at every pixel (no spatial priors): the high-resolution
     stage of Sec. 7.1. A step is kept where it lowers the pixel's cost (then lambda / 3), else
     lambda x 4. Returns (theta, final per-pixel cost).
 
     ``frozen``: indices of unknowns held at their starting values (a tuple, e.g.
-    ``(model.LOG_GAMMA_M1,)`` at the lower bound for a single specular lobe, Fig. 4)."""
+    ``(model.LOG_GAMMA_M1,)`` at the lower bound for a single specular lobe, Fig. 4).
+    ``data`` and ``pre`` may be tuples: several captures of the same pixels, fitted jointly
+    (:func:`normal_equations`)."""
     frozen = tuple(sorted({int(i) for i in frozen}))
     if any(not 0 <= i < model.N_UNKNOWNS for i in frozen):
         raise ValueError(f"frozen indices must lie in [0, {model.N_UNKNOWNS}), got {frozen}")
@@ -314,7 +347,7 @@ def best_albedos(q: Float[Array, "P 4"], data: Data, pre: model.Precomputed, pri
     theta = project(jnp.concatenate([a_d, a_s, q], -1))
     a_d, a_s = theta[:, model.A_D], theta[:, model.A_S]
     data_cost = jnp.sum(a_d**2 * dd + 2 * a_d * a_s * ds + a_s**2 * ss - 2 * (a_d * dz + a_s * sz), -1) + mom.zz
-    return theta, data_cost + jnp.sum((theta - pri.mu) ** 2 * pri.inv_var, -1)
+    return theta, data_cost + prior_cost(theta, pri)
 
 
 def lowest(cands: Float[Array, "C P 10"], costs: Float[Array, "C P"]):

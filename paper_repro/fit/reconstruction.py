@@ -31,7 +31,7 @@ from .. import model
 from ..capture import store
 from ..capture.readers import Measurements, downsample, measurements
 from ..model.emission import MonitorEmission
-from . import results
+from . import placements, results
 from .config import FitConfig
 from .initial import initial_theta
 from .restarts import fit_pixels
@@ -73,11 +73,14 @@ def capture_digest(m: Measurements) -> str:
     return h.hexdigest()[:16]
 
 
-def config_key(cfg: FitConfig, emission: MonitorEmission, m: Measurements) -> str:
+def config_key(cfg: FitConfig, emission: MonitorEmission, m: Measurements, more=()) -> str:
     """The key of a resumable fit: a hash of the settings, the fitting code, the emission and the
-    capture's content, so that a work directory is reused only for the same fit."""
-    text = json.dumps({"cfg": cfg.as_dict(), "code": code_fingerprint(), "emission": dataclasses.asdict(emission), "capture": capture_digest(m)},
-                      sort_keys=True, default=str)
+    capture's content (and of the other screen placements' ``more``, Measurements), so that a
+    work directory is reused only for the same fit."""
+    key = {"cfg": cfg.as_dict(), "code": code_fingerprint(), "emission": dataclasses.asdict(emission), "capture": capture_digest(m)}
+    if more:
+        key["placements"] = [capture_digest(x) for x in more]
+    text = json.dumps(key, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -153,7 +156,7 @@ class WorkDir:
 
 
 def reconstruct(ds: xr.Dataset, emission: MonitorEmission, cfg: FitConfig = FitConfig(), out=None, overwrite: bool = False,
-                progress: bool = True, client=None, work_dir=None) -> xr.Dataset:
+                progress: bool = True, client=None, work_dir=None, more=()) -> xr.Dataset:
     """Fit a capture store ``ds`` (Sec. 7): the coupled multi-resolution stages, the per-pixel
     stage and the upsampling to the data resolution. Returns the result Dataset (and writes it
     atomically to ``out`` if given; an existing ``out`` is replaced only with ``overwrite`` and only
@@ -163,20 +166,27 @@ def reconstruct(ds: xr.Dataset, emission: MonitorEmission, cfg: FitConfig = FitC
     ``client`` if given). Each finished band is saved in ``work_dir`` (default: ``out`` + ``.partial``,
     :class:`WorkDir`), with the coupled stages' solution: an interrupted fit of the same capture
     with the same settings resumes from there. The directory is removed once the result is
-    written, or when the fit fails (it is kept when interrupted)."""
+    written, or when the fit fails (it is kept when interrupted).
+
+    ``more``: captures of the same sample with the screen elsewhere and the camera fixed (this
+    project's extension, :mod:`paper_repro.fit.placements`); the per-pixel stage is then followed by
+    ``cfg.placement_iterations`` LM steps on all the placements' data at once, and the uncertainty
+    is that of the joint fit."""
     out = None if out is None else Path(out)
     if out is not None and (out.exists() or out.is_symlink()):
         if not overwrite:
             raise store.StoreError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
         store.check_replaceable(out, "result")
+    placements.check_placements(ds, more)
     full = measurements(ds, cfg.saturation)
+    others = [measurements(d, cfg.saturation) for d in more]
     work_path = Path(work_dir) if work_dir is not None else (None if out is None else out.with_name(out.name + ".partial"))
-    work = None if work_path is None else WorkDir(work_path, config_key(cfg, emission, full))
+    work = None if work_path is None else WorkDir(work_path, config_key(cfg, emission, full, others))
     if work is None:
-        return _reconstruct(ds, full, emission, cfg, out, overwrite, progress, client, work)
+        return _reconstruct(ds, full, emission, cfg, out, overwrite, progress, client, work, others)
     work.open()
     try:
-        return _reconstruct(ds, full, emission, cfg, out, overwrite, progress, client, work)
+        return _reconstruct(ds, full, emission, cfg, out, overwrite, progress, client, work, others)
     finally:  # kept for resuming when interrupted (and always when the caller named it)
         if work_dir is None and not isinstance(sys.exc_info()[1], KeyboardInterrupt):
             work.remove()
@@ -184,7 +194,8 @@ def reconstruct(ds: xr.Dataset, emission: MonitorEmission, cfg: FitConfig = FitC
             work.release()
 
 
-def _reconstruct(ds, full: Measurements, emission, cfg: FitConfig, out, overwrite, progress, client, work: WorkDir | None) -> xr.Dataset:
+def _reconstruct(ds, full: Measurements, emission, cfg: FitConfig, out, overwrite, progress, client, work: WorkDir | None,
+                 others: list[Measurements]) -> xr.Dataset:
 
 
     timings = {}
@@ -192,7 +203,7 @@ def _reconstruct(ds, full: Measurements, emission, cfg: FitConfig, out, overwrit
     N = full.Z.shape[0]
     coupled, (hi, hi_iters) = stage_plan(N, cfg)
     timings["load"] = time.perf_counter() - t0
-    bar = tqdm(total=len(coupled) + 2, desc="fit", unit="stage", disable=not progress)
+    bar = tqdm(total=len(coupled) + 2 + bool(others), desc="fit", unit="stage", disable=not progress)
     m_hi = downsample(full, hi)
     theta_hi = None if work is None else work.load("coupled.npy", (hi * hi, model.N_UNKNOWNS))
     if theta_hi is not None:
@@ -246,11 +257,18 @@ def _reconstruct(ds, full: Measurements, emission, cfg: FitConfig, out, overwrit
         theta_hi[y0 : y0 + rows] = th.reshape(-1, hi, theta_hi.shape[-1])
     timings["per_pixel"] = time.perf_counter() - t
     bar.update(1)
+    ms_hi = [m_hi] + [downsample(m, hi) for m in others]
+    if others:
+        t = time.perf_counter()
+        bar.set_description(f"fit: {hi}x{hi} per pixel, {len(ms_hi)} screen placements, {cfg.placement_iterations} iterations")
+        theta_hi = placements.refine(ms_hi, theta_hi.reshape(hi * hi, -1), cfg.placement_iterations, emission, cfg, rows).reshape(hi, hi, -1)
+        timings["placements"] = time.perf_counter() - t
+        bar.update(1)
     unc = {}
     if cfg.uncertainty:
         t = time.perf_counter()
         bar.set_description("fit: per-pixel uncertainty")
-        unc = pixel_uncertainty(m_hi, theta_hi.reshape(hi * hi, -1), emission, cfg, rows)
+        unc = pixel_uncertainty(ms_hi, theta_hi.reshape(hi * hi, -1), emission, cfg, rows)
         timings["uncertainty"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -266,6 +284,8 @@ def _reconstruct(ds, full: Measurements, emission, cfg: FitConfig, out, overwrit
     attrs = {"capture": {k: ds.attrs.get(k) for k in ("sample", "size", "seed", "generator") if k in ds.attrs},
              "setup": ds.attrs["setup"], "emission": dataclasses.asdict(emission), "settings": json.loads(json.dumps(cfg.as_dict(), default=str)), "code": code_fingerprint(),
              "stages": {"coupled": [list(s) for s in coupled], "per_pixel": [hi, hi_iters]}, "timings_s": timings}
+    if others:
+        attrs["placements"] = [m.setup.as_dict() for m in others]
     res = results.result_dataset({**maps(theta_full, full), **unc}, ds.x.values, ds.y.values, attrs)
     if out is not None:
         store.write(res, out, overwrite=overwrite)

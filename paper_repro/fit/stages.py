@@ -75,21 +75,24 @@ def upsample_theta(lo: Measurements, theta_lo: Float[np.ndarray, "p 10"], hi: Me
     return lm.project(jnp.asarray(out).reshape(W * W, -1))
 
 
-def pixel_uncertainty(m: Measurements, theta, emission: MonitorEmission, cfg: FitConfig, rows: int) -> dict:
+def pixel_uncertainty(m: Measurements | list, theta, emission: MonitorEmission, cfg: FitConfig, rows: int) -> dict:
     """:func:`paper_repro.fit.uncertainty.laplace` of the per-pixel stage's solution theta (N*N, 10)
-    on the measurements ``m`` (N x N), band by band of ``rows`` rows: the uncertainty maps (N*N, ...)."""
-    N = m.Z.shape[0]
+    on the measurements ``m`` (N x N; or a list of them, one per screen placement,
+    :mod:`paper_repro.fit.placements`), band by band of ``rows`` rows: the uncertainty maps (N*N, ...)."""
+    ms = list(m) if isinstance(m, list) else [m]
+    N = ms[0].Z.shape[0]
     parts = []
     pri = lm.Priors.of(cfg.point_priors)
     for y0 in range(0, N, rows):
         ys = slice(y0, min(y0 + rows, N))
-        part = Measurements(m.Z[ys], m.mask[ys], m.points[ys], m.frequencies, m.setup)
-        pre = precomputed(part, emission, cfg)
+        band = [Measurements(mk.Z[ys], mk.mask[ys], mk.points[ys], mk.frequencies, mk.setup) for mk in ms]
+        pres = tuple(precomputed(part, emission, cfg) for part in band)
+        datas = tuple(stage_data(part, pre, cfg) for part, pre in zip(band, pres))
         th = np.asarray(theta).reshape(N, N, -1)[ys].reshape(-1, theta.shape[-1])
         n = np.asarray(model.unpack(jnp.asarray(th))[4])
-        cos_o = np.sum(n * m.setup.view_direction(part.points.reshape(-1, 3)), -1)[:, None]
+        cos_o = np.sum(n * ms[0].setup.view_direction(band[0].points.reshape(-1, 3)), -1)[:, None]
         factor = np.asarray(fresnel.cancel(np.ones((len(th), 3), np.float32), cos_o))
-        parts.append(uncertainty.laplace(th, stage_data(part, pre, cfg), pre, pri, factor))
+        parts.append(uncertainty.laplace(th, datas, pres, pri, factor))
     return {k: np.concatenate([p[k] for p in parts]) for k in uncertainty.MAPS}
 
 

@@ -36,11 +36,10 @@ MAPS = ("a_d_std", "a_s_std", "log_sigma_std", "normal_std_deg", "a_d_a_s_corr")
 
 
 @jax.jit
-def _laplace_block(theta, data: lm.Data, pre: model.Precomputed, pri: lm.Priors):
+def _laplace_block(theta, data, pre, pri: lm.Priors):
     cost, _, H = lm.normal_equations(theta, data, pre, pri)
-    prior = jnp.sum((theta - pri.mu) ** 2 * pri.inv_var, -1)
-    n = 2.0 * jnp.sum(data.w > 0, axis=(1, 2))  # real measurements (real and imaginary parts)
-    T = jnp.maximum(cost - prior, 0.0) / jnp.maximum(n - model.N_UNKNOWNS, 1.0)
+    n = sum(2.0 * jnp.sum(d.w > 0, axis=(1, 2)) for d in lm.captures(data, pre)[0])  # real measurements (real and imaginary parts)
+    T = jnp.maximum(cost - lm.prior_cost(theta, pri), 0.0) / jnp.maximum(n - model.N_UNKNOWNS, 1.0)
     scale = jnp.sqrt(jnp.diagonal(H, axis1=-2, axis2=-1))  # equilibrated: H is badly scaled across unknowns
     Hs = H / (scale[:, :, None] * scale[:, None, :])
     cov = jnp.linalg.solve(Hs, jnp.broadcast_to(jnp.eye(model.N_UNKNOWNS, dtype=H.dtype), H.shape))
@@ -48,15 +47,18 @@ def _laplace_block(theta, data: lm.Data, pre: model.Precomputed, pri: lm.Priors)
     return cov
 
 
-def covariance(theta, data: lm.Data, pre: model.Precomputed, pri: lm.Priors) -> Float[Array, "P 10 10"]:
+def covariance(theta, data: lm.Data | tuple, pre: model.Precomputed | tuple, pri: lm.Priors) -> Float[Array, "P 10 10"]:
     r"""The Laplace covariance :math:`\hat T H^{-1}` (P, 10, 10) of the unknowns at ``theta``
-    (P, 10) (module doc), in blocks of :data:`paper_repro.model.blocks.BLOCK` pixels."""
+    (P, 10) (module doc), in blocks of :data:`paper_repro.model.blocks.BLOCK` pixels; over
+    several captures of the same pixels if ``data`` and ``pre`` are tuples
+    (:func:`paper_repro.fit.lm.normal_equations`)."""
+    datas, pres = lm.captures(data, pre)
 
     def one(part):
-        th, Z, w, pix = part
-        return _laplace_block(th, lm.Data(Z, w), pre._replace(pixels=pix), pri)
+        th, ds, pixels = part
+        return _laplace_block(th, ds, tuple(p._replace(pixels=x) for p, x in zip(pres, pixels)), pri)
 
-    return blocks.map_blocks(one, (jnp.asarray(theta, jnp.float32), data.Z, data.w, pre.pixels))
+    return blocks.map_blocks(one, (jnp.asarray(theta, jnp.float32), datas, tuple(p.pixels for p in pres)))
 
 
 def summarize(theta, cov, fresnel_factor) -> dict:
@@ -78,7 +80,7 @@ def summarize(theta, cov, fresnel_factor) -> dict:
             "normal_std_deg": np.degrees(np.sqrt(np.trace(cov_n, axis1=-2, axis2=-1).clip(0))), "a_d_a_s_corr": np.clip(corr, -1, 1)}
 
 
-def laplace(theta, data: lm.Data, pre: model.Precomputed, pri: lm.Priors, fresnel_factor) -> dict:
+def laplace(theta, data: lm.Data | tuple, pre: model.Precomputed | tuple, pri: lm.Priors, fresnel_factor) -> dict:
     """:func:`summarize` of :func:`covariance`: the uncertainty maps (P, ...) of a per-pixel fit."""
     return summarize(theta, covariance(theta, data, pre, pri), fresnel_factor)
 

@@ -19,6 +19,7 @@ plausible desk-top distances and are stated in metres.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -156,6 +157,21 @@ def laptop() -> Setup:
 
 
 PRESETS = {"desktop": desktop, "laptop": laptop}
+
+
+def turned_screen(setup: Setup, azimuth_deg: float) -> Setup:
+    r"""``setup`` with the screen turned by ``azimuth_deg`` about the sample's normal (the world z
+    axis through the sample centre), the camera left in place: a second screen placement for the
+    same camera and sample (this project's capture extension, :mod:`paper_repro.fit.placements`).
+    With :math:`R` the rotation about z, :math:`T' = R T` and :math:`t' = R t`.
+
+    >>> turned = turned_screen(desktop(), 90.0)
+    >>> bool(np.allclose(turned.E, desktop().E)), np.round(turned.screen_normal, 3).tolist()
+    (True, [0.707, -0.0, -0.707])
+    """
+    a = math.radians(azimuth_deg)
+    R = np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
+    return dataclasses.replace(setup, T=R @ setup.T, t=R @ setup.t, name=f"{setup.name}+screen{azimuth_deg:g}")
 
 
 @dataclass(frozen=True)

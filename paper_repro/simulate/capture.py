@@ -103,8 +103,14 @@ def calibration_surface(n: int) -> render.Surface:
 
 
 def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = render.Quadrature(), progress: bool = True,
-             camera: Camera = Camera(), held_out: bool = True, out=None, overwrite: bool = False) -> xr.Dataset:
+             camera: Camera = Camera(), held_out: bool = True, out=None, overwrite: bool = False,
+             setup: Setup | None = None, noise_seed: int | None = None) -> xr.Dataset:
     """Simulate the capture of sample ``name`` at ``size`` x ``size`` pixels (see module doc).
+
+    ``setup``: the screen and camera placement, by default the sample's preset (Sec. 8); the
+    relighting views are derived from it (:func:`view_setups`). ``noise_seed``: the camera noise's
+    seed, by default derived from ``seed`` (a second capture of the same sample, e.g. with the
+    screen elsewhere, takes another one: its noise is then independent).
 
     Without ``out`` the Dataset is returned in memory. With ``out`` (a path) it is written as a
     capture store atomically (:func:`paper_repro.capture.store.atomic`), the photos and spectra band by
@@ -113,7 +119,7 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
 
     sample = samples.make(name, size, seed)
     camera = camera.at_size(size)
-    setup = PRESETS[sample.setup]()
+    setup = PRESETS[sample.setup]() if setup is None else setup
     disp = displays.laptop_display() if sample.setup == "laptop" else displays.desktop_display()
     disp = displays.with_profile(disp, sample.emission)
     material = sample.material
@@ -125,7 +131,7 @@ def simulate(name: str, size: int, seed: int = 0, quad: render.Quadrature = rend
     lights = render.PhotoSet((), tuple(render.Extra("disk", l) for l in LIGHTS))
     calib = render.PhotoSet((), (render.Extra("square", (0.0, 0.0, math.pi / setup.aspect / 4)),))
     views = view_setups(setup)
-    rng = np.random.default_rng(seed + 1_000_003)
+    rng = np.random.default_rng(seed + 1_000_003 if noise_seed is None else noise_seed)
     bar = tqdm(total=P * (2 + len(views)), desc=f"simulate {name} {size}x{size}", unit="px", disable=not progress)
     tick = bar.update
     ambient = camera.ambient * (surf.a_d + 0.05 * surf.a_s)  # constant over the photos: cancels (Sec. 4.3)

@@ -1,0 +1,81 @@
+r"""Several screen placements, one camera: the per-pixel stage over more than one capture of a
+sample (this project's extension of the capture of Sec. 4; the paper captures one placement).
+
+With the screen in one place a wide, weak lobe and the diffuse term trade along a flat valley of
+the cost: both are smooth over the part of the screen the pixel sees. A second placement of the
+screen, the camera and the sample left where they are, shows each pixel another part of its lobe
+(or only its tail) against the same diffuse term, and the trade has a minimum. The camera being
+fixed, every capture sees the same pixels from the same direction: the unknowns
+:math:`\theta` and the Fresnel factor of Sec. 5.2 are shared, and the objective of
+:mod:`paper_repro.fit.lm` becomes
+
+.. math::  C(\theta) = \sum_k \sum_{j,c} w_{kjc}\,|\hat f_0^{(k)}(\omega_j; p, \theta)_c - Z_{kjc}|^2
+           + \sum_i \Big(\frac{\theta_i - \mu_i}{\nu_i}\Big)^2,
+
+each placement k with its own geometry terms (Sec. 6) and data weights, App. E's point priors
+once. :func:`refine` runs Levenberg-Marquardt on it from the one-placement fit
+(:func:`paper_repro.fit.reconstruct` with ``more``); :func:`paper_repro.model.setup.turned_screen`
+gives the simulator a second placement. The same monitor shows the patterns in every placement,
+so one emission calibration (App. A) serves them all.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+from jaxtyping import Float
+
+from ..capture.readers import Measurements, setup_of
+from ..errors import UserError
+from ..model import blocks
+from ..model.emission import MonitorEmission
+from . import lm
+from .config import FitConfig
+from .stages import precomputed, stage_data
+
+
+def check_placements(ds: xr.Dataset, more) -> None:
+    """Raise :class:`~paper_repro.errors.UserError` unless every capture of ``more`` shows the
+    sample of ``ds`` to the same camera on the same pixel grid, with the screen elsewhere."""
+    first = setup_of(ds)
+    for k, other in enumerate(more, 1):
+        where = f"capture {k} of the other screen placements"
+        if other.sizes["y"] != ds.sizes["y"] or other.sizes["x"] != ds.sizes["x"]:
+            raise UserError(f"{where} has {other.sizes['y']} x {other.sizes['x']} pixels, the capture "
+                            f"{ds.sizes['y']} x {ds.sizes['x']}: capture every placement on the same rectified grid")
+        if not (np.allclose(other.x.values, ds.x.values) and np.allclose(other.y.values, ds.y.values)):
+            raise UserError(f"{where} covers another part of the sample plane: rectify every placement to the same grid")
+        s = setup_of(other)
+        if not np.allclose(s.E, first.E, rtol=1e-6, atol=1e-6 * np.linalg.norm(first.E)):
+            raise UserError(f"{where} has its camera at {s.E.tolist()}, the capture at {first.E.tolist()}: "
+                            "only the screen may move between placements")
+        if np.allclose(s.T, first.T) and np.allclose(s.t, first.t):
+            raise UserError(f"{where} has the screen where the capture has it: move the screen between placements")
+        if abs(s.aspect - first.aspect) > 1e-9 or abs(s.meters_per_unit - first.meters_per_unit) > 1e-9 * first.meters_per_unit:
+            raise UserError(f"{where} was taken with another screen (aspect or size differ): use the same monitor in every placement")
+
+
+def refine(ms: list[Measurements], theta: Float[np.ndarray, "P 10"], iterations: int, emission: MonitorEmission, cfg: FitConfig,
+           rows: int) -> Float[np.ndarray, "P 10"]:
+    """``iterations`` Levenberg-Marquardt steps per pixel on the joint objective of the captures
+    ``ms`` (the same N x N pixels, one per screen placement; module doc) from ``theta`` (N*N, 10),
+    in bands of ``rows`` rows and blocks of :data:`paper_repro.model.blocks.BLOCK` pixels."""
+    N = ms[0].Z.shape[0]
+    theta = np.asarray(theta, np.float32).reshape(N, N, -1)
+    out = np.empty_like(theta)
+    pri = lm.Priors.of(cfg.point_priors)
+    for y0 in range(0, N, rows):
+        ys = slice(y0, min(y0 + rows, N))
+        parts = [Measurements(m.Z[ys], m.mask[ys], m.points[ys], m.frequencies, m.setup) for m in ms]
+        pres = [precomputed(part, emission, cfg) for part in parts]
+        datas = [stage_data(part, pre, cfg) for part, pre in zip(parts, pres)]
+        th = theta[ys].reshape(-1, theta.shape[-1])
+        band = np.empty_like(th)
+        for i in range(0, len(th), blocks.BLOCK):
+            n = min(blocks.BLOCK, len(th) - i)
+            idx = blocks.padded(np.arange(i, i + n))
+            sub_d = tuple(blocks.take(d, idx) for d in datas)
+            sub_p = tuple(p._replace(pixels=blocks.take(p.pixels, idx)) for p in pres)
+            band[i : i + n] = np.asarray(lm.lm_pixels(th[idx], sub_d, sub_p, pri, iterations)[0])[:n]
+        out[ys] = band.reshape(ys.stop - ys.start, N, -1)
+    return out.reshape(N * N, -1)

@@ -1,0 +1,84 @@
+"""paper_repro.fit.placements: a second screen placement separates a weak wide lobe from the diffuse
+term, which one placement cannot; the joint objective adds the placements' data terms; captures
+that are not placements of one camera's view are refused."""
+
+import dataclasses
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import xarray as xr
+
+from paper_repro import model
+from paper_repro.errors import UserError
+from paper_repro.fit import lm, placements, uncertainty
+from paper_repro.model.emission import MonitorEmission
+from paper_repro.model.setup import desktop, turned_screen
+
+
+@pytest.fixture(scope="module")
+def two_placements():
+    """256 pixels of weak wide lobes over diffuse (a_s 0.03-0.08, sigma 0.15-0.3), the analytic
+    model's noisy spectra under the desktop screen and under it turned by 90 degrees."""
+    rng = np.random.default_rng(3)
+    P = 256
+    pts = np.c_[rng.uniform(-0.5, 0.5, (P, 2)), np.zeros(P)]
+    pres = tuple(model.precompute(s, pts, MonitorEmission(0.7), dtype=jnp.float32) for s in (desktop(), turned_screen(desktop(), 90.0)))
+    theta = model.pack(rng.uniform(0.3, 0.6, (P, 3)), rng.uniform(0.03, 0.08, (P, 3)), rng.uniform(0.15, 0.3, P), rng.uniform(1.2, 1.6, P),
+                       rng.normal(0, 0.03, (P, 2))).astype(np.float32)
+    datas = []
+    for pre in pres:
+        Z = np.asarray(model.spectrum(jnp.asarray(theta), pre))
+        Z = (Z + 5e-4 * (rng.normal(size=Z.shape) + 1j * rng.normal(size=Z.shape))).astype(np.complex64)
+        datas.append(lm.make_data(Z, scale=lm.white_dc(pre)))
+    return theta, tuple(datas), pres
+
+
+def test_a_second_placement_pins_the_diffuse_specular_trade(two_placements):
+    """From a start along the trade (a_d 30 % high, a_s 70 % low), LM on one placement stays off;
+    on two it finds the albedos. The Laplace error bars of a_d shrink alike."""
+    theta, datas, pres = two_placements
+    pri = lm.Priors.of()
+    start = theta.copy()
+    start[:, model.A_D] *= 1.3
+    start[:, model.A_S] *= 0.3
+    err = lambda t: float(np.median(np.abs(t[:, model.A_D] / theta[:, model.A_D] - 1)))
+    one = np.asarray(lm.lm_pixels(jnp.asarray(start), datas[0], pres[0], pri, 20)[0])
+    two = np.asarray(lm.lm_pixels(jnp.asarray(start), datas, pres, pri, 20)[0])
+    assert err(one) > 0.10 and err(two) < 0.05, (err(one), err(two))
+    std = [np.median(uncertainty.laplace(theta, d, p, pri, np.ones((len(theta), 3)))["a_d_std"]) for d, p in ((datas[0], pres[0]), (datas, pres))]
+    assert std[1] < 0.3 * std[0], std
+
+
+def test_the_joint_objective_adds_the_data_terms(two_placements):
+    theta, datas, pres = two_placements
+    pri = lm.Priors.of()
+    prior = np.asarray(lm.prior_cost(jnp.asarray(theta), pri))
+    c1, g1, H1 = (np.asarray(v, np.float64) for v in lm.normal_equations(jnp.asarray(theta), datas[0], pres[0], pri))
+    c2, g2, H2 = (np.asarray(v, np.float64) for v in lm.normal_equations(jnp.asarray(theta), datas[1], pres[1], pri))
+    c, g, H = (np.asarray(v, np.float64) for v in lm.normal_equations(jnp.asarray(theta), datas, pres, pri))
+    np.testing.assert_allclose(c, c1 + c2 - prior, rtol=1e-4)
+    np.testing.assert_allclose(H, H1 + H2 - np.diag(np.asarray(pri.inv_var)), rtol=1e-4, atol=1e-3)
+    g_prior = (theta - np.asarray(pri.mu)) * np.asarray(pri.inv_var)
+    np.testing.assert_allclose(g, g1 + g2 - g_prior, rtol=1e-4, atol=1e-3)
+    np.testing.assert_allclose(np.asarray(lm.pixel_costs(jnp.asarray(theta), datas, pres, pri)), c, rtol=1e-4)
+    with pytest.raises(ValueError, match="tuples of equal length"):
+        lm.normal_equations(jnp.asarray(theta), datas, pres[:1], pri)
+
+
+def _capture(setup, n=4, shift=0.0):
+    c = np.arange(n) + shift
+    return xr.Dataset(coords={"x": c, "y": -c}, attrs={"setup": setup.as_dict()})
+
+
+def test_only_a_moved_screen_makes_a_placement():
+    base = _capture(desktop())
+    placements.check_placements(base, [_capture(turned_screen(desktop(), 90.0))])
+    cases = {"the screen where the capture has it": _capture(desktop()),
+             "only the screen may move": _capture(dataclasses.replace(turned_screen(desktop(), 90.0), E=desktop().E * 1.1)),
+             "pixels": _capture(turned_screen(desktop(), 90.0), n=5),
+             "another part of the sample plane": _capture(turned_screen(desktop(), 90.0), shift=0.5),
+             "another screen": _capture(dataclasses.replace(turned_screen(desktop(), 90.0), aspect=1.6))}
+    for message, other in cases.items():
+        with pytest.raises(UserError, match=message):
+            placements.check_placements(base, [other])
