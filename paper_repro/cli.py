@@ -171,9 +171,8 @@ def _positive(name: str, value, minimum: int = 1) -> None:
 
 
 def _simulate(args) -> int:
-    from .simulate.capture import simulate
-
     from .model.setup import PRESETS, turned_screen
+    from .simulate.capture import simulate
     from .simulate.samples import make
 
     _positive("--size", args.size, 8)

@@ -52,6 +52,7 @@ from matplotlib.figure import Figure
 
 from .. import model
 from ..capture.readers import sample_points, setup_of
+from ..fit.results import fit_lobe
 from ..pipeline import FAILURES, SAMPLES
 from ..render import to_srgb
 from . import pixel as px
@@ -128,7 +129,7 @@ def load_dataset(ws, name: str) -> Dataset:
         examples = px.select_points(ds.a_d.values, ds.a_s.values, ds.sigma.values)
     except (ValueError, KeyError, AttributeError):
         examples = {}
-    err = px.held_out_errors(theta.reshape(-1, model.N_UNKNOWNS), mem, emission, np.arange(N * M)).reshape(N, M)
+    err = px.held_out_errors(theta.reshape(-1, model.N_UNKNOWNS), mem, emission, np.arange(N * M), fit_lobe(res)).reshape(N, M)
     return Dataset(name, mem, res, emission, setup_of(ds), sample_points(ds), theta,
                    np.stack([mem.freq_x.values, mem.freq_y.values], -1).astype(np.int64), mem.held_out.values.astype(bool), Z,
                    px.noise_floor(mem, res), {"fit": fit_maps, "truth": truth}, err, examples)
@@ -146,7 +147,8 @@ def model_image(data: Dataset, omega) -> np.ndarray:
     r"""The fitted model's spectrum (Eq. 10-12) of every pixel at frequency ``omega`` (2,), mean
     over the colour channels, (N, M) complex."""
     N, M = data.theta.shape[:2]
-    pre = model.precompute(data.setup, data.points.reshape(-1, 3), data.emission, np.asarray(omega, np.float64).reshape(1, 2))
+    pre = model.precompute(data.setup, data.points.reshape(-1, 3), data.emission, np.asarray(omega, np.float64).reshape(1, 2),
+                           lobe=fit_lobe(data.result))
     Z = _spectrum(jnp.asarray(data.theta.reshape(-1, model.N_UNKNOWNS), pre.frame.T.dtype), pre)
     return np.asarray(Z)[:, 0].mean(-1).reshape(N, M)
 
@@ -162,7 +164,7 @@ def pixel_model(data: Dataset, y: int, x: int, direction: str, k=MODEL_K) -> px.
     parts[2, model.A_D] = 0.0
     k = np.asarray(k, np.float64)
     omega = k[:, None] * px.direction_vector(direction)[None, :].astype(np.float64)
-    pre = model.precompute(data.setup, np.repeat(data.points[y, x][None], 3, 0), data.emission, omega)
+    pre = model.precompute(data.setup, np.repeat(data.points[y, x][None], 3, 0), data.emission, omega, lobe=fit_lobe(data.result))
     Z = np.asarray(_spectrum(jnp.asarray(parts, pre.frame.T.dtype), pre))  # (3, K, 3)
     return px.ModelSlice(k, Z[0], Z[1], Z[2])
 
@@ -176,8 +178,8 @@ def _screen_grid(setup, nx: int = 385, ny: int = 217):
 def _lobe_function(data: Dataset):
     """A compiled :math:`f_0(x)` of Eq. (9) (mean over channels) on the screen grid, of ``(theta, p)``."""
     X, _ = _screen_grid(data.setup)
-    setup, emission = data.setup, data.emission
-    return jax.jit(lambda th, p: model.primal(X, th, p, setup, emission).mean(-1))
+    setup, emission, lobe = data.setup, data.emission, fit_lobe(data.result)
+    return jax.jit(lambda th, p: model.primal(X, th, p, setup, emission, lobe).mean(-1))
 
 
 def _in_kernel() -> bool:

@@ -141,16 +141,17 @@ def model_slice(theta, point, setup: Setup, emission: MonitorEmission | None = N
 
 
 def model_slice_along(theta, point, setup: Setup, emission: MonitorEmission | None = None, k=None,
-                      direction: str = "x") -> ModelSlice:
+                      direction: str = "x", lobe: str = "microfacet") -> ModelSlice:
     r"""The fitted spectrum :math:`\hat f_0(k d)` of one pixel (Eq. 10-12) along any of the four
     :data:`DIRECTIONS` at frequencies ``k`` (default as :func:`model_slice`), split into its
-    diffuse and specular parts; on the axes the same as :func:`model_slice`."""
+    diffuse and specular parts, with the specular ``lobe`` of the fit; on the axes the same as
+    :func:`model_slice`."""
     theta = np.asarray(theta)
     if theta.shape != (model.N_UNKNOWNS,):
         raise ValueError(f"theta must have shape ({model.N_UNKNOWNS},), got {theta.shape}")
     k = np.r_[0.0, np.geomspace(0.5, 60.0, 200)] if k is None else np.asarray(k, dtype=np.float64).ravel()
     omega = k[:, None] * direction_vector(direction).astype(np.float64)[None, :]
-    pre = model.precompute(setup, np.asarray(point, np.float64).reshape(1, 3), emission, omega)
+    pre = model.precompute(setup, np.asarray(point, np.float64).reshape(1, 3), emission, omega, lobe=lobe)
     th = jnp.asarray(theta[None], dtype=pre.frame.T.dtype)
     _, _, _, _, n = model.unpack(th)
     D = np.asarray(model.diffuse_spectrum(n, pre.pixels))[0]  # (K,)
@@ -332,10 +333,11 @@ def falloff_frequency(ms: ModelSlice, floor: float) -> float:
 # --- pixel subsets (Fig. 4) ---------------------------------------------------------------------
 
 
-def held_out_errors(theta, ds, emission: MonitorEmission, pixels) -> np.ndarray:
+def held_out_errors(theta, ds, emission: MonitorEmission, pixels, lobe: str = "microfacet") -> np.ndarray:
     r"""Per-pixel error of the model's prediction at the held-out frequencies (never fitted),
     RMS over frequencies and channels relative to the DC (as :func:`paper_repro.evaluate.held_out_error`),
-    for the flat pixel indices ``pixels`` (P,) and their ``theta`` (P, 10)."""
+    for the flat pixel indices ``pixels`` (P,) and their ``theta`` (P, 10), with the specular
+    ``lobe`` they were fitted with."""
 
     pixels = np.asarray(pixels, dtype=int)
     theta = np.asarray(theta)
@@ -346,7 +348,7 @@ def held_out_errors(theta, ds, emission: MonitorEmission, pixels) -> np.ndarray:
         raise ValueError("the capture has no held-out frequencies")
     N = ds.sizes["y"]
     freqs = np.stack([ds.freq_x.values[held], ds.freq_y.values[held]], -1)
-    pre = model.precompute(setup_of(ds), sample_points(ds).reshape(-1, 3)[pixels], emission, freqs)
+    pre = model.precompute(setup_of(ds), sample_points(ds).reshape(-1, 3)[pixels], emission, freqs, lobe=lobe)
     pred = np.asarray(model.spectrum(jnp.asarray(theta, pre.frame.T.dtype), pre))  # (P, F, 3)
     sp = ds.spectrum.isel(frequency=held).values.reshape(len(held), N * N, 3, 2)[:, pixels]
     Z = (sp[..., 0] + 1j * sp[..., 1]).transpose(1, 0, 2)
@@ -377,7 +379,7 @@ def refit_pixels(ds, emission: MonitorEmission, pixels, theta, iterations: int, 
     m = measurements(ds, cfg.saturation)
     Z = m.Z.reshape(-1, *m.Z.shape[2:])[pixels]
     mask = m.mask.reshape(-1, *m.mask.shape[2:])[pixels]
-    pre = model.precompute(m.setup, m.points.reshape(-1, 3)[pixels], emission, m.frequencies, dtype=jnp.float32)
+    pre = model.precompute(m.setup, m.points.reshape(-1, 3)[pixels], emission, m.frequencies, dtype=jnp.float32, lobe=cfg.lobe)
     data = lm.make_data(Z, mask, cfg.data_weight, lm.white_dc(pre))
     th, _ = lm.lm_pixels(jnp.asarray(theta, jnp.float32), data, pre, lm.Priors.of(cfg.point_priors), iterations, frozen=tuple(frozen))
     r = model.spectrum(th, pre) - data.Z

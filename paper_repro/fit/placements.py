@@ -33,6 +33,11 @@ from . import lm
 from .config import FitConfig
 from .stages import precomputed, stage_data
 
+CAMERA_TOLERANCE = 0.01
+"""How far apart (relative to the camera's distance) two placements' calibrated camera positions
+may lie: each capture's own geometry enters its model, so two geometric calibrations of one
+camera (App. A) need not agree exactly."""
+
 
 def check_placements(ds: xr.Dataset, more) -> None:
     """Raise :class:`~paper_repro.errors.UserError` unless every capture of ``more`` shows the
@@ -46,8 +51,8 @@ def check_placements(ds: xr.Dataset, more) -> None:
         if not (np.allclose(other.x.values, ds.x.values) and np.allclose(other.y.values, ds.y.values)):
             raise UserError(f"{where} covers another part of the sample plane: rectify every placement to the same grid")
         s = setup_of(other)
-        if not np.allclose(s.E, first.E, rtol=1e-6, atol=1e-6 * np.linalg.norm(first.E)):
-            raise UserError(f"{where} has its camera at {s.E.tolist()}, the capture at {first.E.tolist()}: "
+        if np.linalg.norm(s.E - first.E) > CAMERA_TOLERANCE * np.linalg.norm(first.E):
+            raise UserError(f"{where} has its camera at {np.round(s.E, 3).tolist()}, the capture at {np.round(first.E, 3).tolist()}: "
                             "only the screen may move between placements")
         if np.allclose(s.T, first.T) and np.allclose(s.t, first.t):
             raise UserError(f"{where} has the screen where the capture has it: move the screen between placements")

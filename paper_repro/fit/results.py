@@ -28,9 +28,15 @@ RENDER_LOBES = {"microfacet": "microfacet", "app_c": "gaussian"}
 renderer's lobe that draws its maps as the fit's model saw them (:mod:`paper_repro.render`)."""
 
 
+def fit_lobe(ds) -> str:
+    """The specular lobe a result was fitted with (``FitConfig.lobe``; ``"microfacet"`` where its
+    settings name none)."""
+    return ds.attrs.get("settings", {}).get("lobe", "microfacet")
+
+
 def render_lobe(ds) -> str:
-    """:data:`RENDER_LOBES` of a result's fit settings (``"microfacet"`` where they name none)."""
-    return RENDER_LOBES[ds.attrs.get("settings", {}).get("lobe", "microfacet")]
+    """:data:`RENDER_LOBES` of a result's fit lobe (:func:`fit_lobe`)."""
+    return RENDER_LOBES[fit_lobe(ds)]
 
 
 RESULT_VARIABLES = {

@@ -169,3 +169,16 @@ def test_the_live_canvas_takes_a_click(ws, ex):
     live.figure.canvas._handle_message(None, {"type": "button_press", "x": px + 40, "y": height - py, "button": 0,
                                               "buttons": 1, "modifiers": [], "guiEvent": {}}, [])
     assert live.pixel == (2, 5) and live.errors == []
+
+
+def test_the_model_is_drawn_with_the_results_lobe(ex):
+    """A result fitted with App. C's lobe is drawn with it (its settings name the lobe), not with
+    the default."""
+    y, x = 4, 9
+    paper = ex.data._replace(result=SimpleNamespace(attrs={"settings": {"lobe": "app_c"}}))
+    d = ex.data
+    fast = pixel_model(paper, y, x, "x")
+    ref = pixel.model_slice_along(d.theta[y, x], d.points[y, x], d.setup, d.emission, direction="x", lobe="app_c")
+    np.testing.assert_allclose(fast.specular, ref.specular, atol=1e-6 * np.abs(ref.total).max())
+    default = pixel_model(d, y, x, "x")
+    assert not np.allclose(default.specular, fast.specular, atol=1e-4 * np.abs(ref.specular).max())
