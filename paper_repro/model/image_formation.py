@@ -198,7 +198,10 @@ def specular_transform_params(q, pixels: PixelGeometry, frame: ScreenFrame):
     :math:`\ell_l = \log(2\pi c_l\sqrt{\det S_l})`, kept in log form so that far-off lobes
     underflow gracefully. ``q`` = (log sigma, log(gamma - 1), n_x, n_y), shape (..., 4).
     Returns ``ell`` (..., 2), ``m`` (..., 2, 2), ``S`` (..., 2, 2, 2) and ``hits`` (...)
-    (False where the mirror ray misses the screen plane; the lobe is then dropped).
+    (False where the mirror ray misses the screen plane; the lobe is then dropped). A lobe whose
+    product is not finite (a mirror ray that meets the screen plane nearly edge-on, as a normal
+    tilted away from a turned screen gives) is dropped too: ``ell`` far below any value, so
+    that its transform and the transform's derivatives are 0.
     """
     n = tangent_normal(q[..., 2], q[..., 3])
     sigma, gamma = jnp.exp(q[..., 0]), 1.0 + jnp.exp(q[..., 1])
@@ -209,7 +212,13 @@ def specular_transform_params(q, pixels: PixelGeometry, frame: ScreenFrame):
     log_c, m, S = microfacet.corrected_product(log_c, m, S, lobes, lobe(pixels.p), lobe(n), lobe(pixels.omega_o), widths,
                                                frame.T, frame.t, frame.screen_normal, frame.microfacet)
     ell = jnp.log(2 * jnp.pi) + log_c + 0.5 * jnp.log(G.det2(S))  # log of the transform at 0
-    return ell, m, S, hits
+    ok = jnp.isfinite(ell) & jnp.isfinite(m).all(-1) & jnp.isfinite(S).all((-2, -1))
+    eye = jnp.eye(2, dtype=S.dtype)
+    return jnp.where(ok, ell, DROPPED), jnp.where(ok[..., None], m, 0.0), jnp.where(ok[..., None, None], S, eye), hits
+
+
+DROPPED = -1e4
+"""``ell`` of a dropped lobe (:func:`specular_transform_params`): exp of it is 0 in float32 and float64."""
 
 
 def _lobe_transforms(ell, m, S, hits, omega):
@@ -270,7 +279,9 @@ def _geometric_jacobian(theta, pre: Precomputed) -> GeometricJacobian:
         return (ell, m, S), (ell, m, S, hits)
 
     d_params, (ell, m, S, hits) = jax.vmap(jax.jacfwd(params, has_aux=True))(q, pre.pixels)
-    d_ell, d_m, d_S = d_params  # (P,2,4), (P,2,2,4), (P,2,2,2,4)
+    # a lobe that meets the screen plane nearly edge-on can have a finite value but no finite
+    # derivative (a square root at 0): there the step is left to the other unknowns
+    d_ell, d_m, d_S = (jnp.where(jnp.isfinite(d), d, 0.0) for d in d_params)  # (P,2,4), (P,2,2,4), (P,2,2,2,4)
     wx, wy = omega[:, 0], omega[:, 1]
     lobe = _lobe_transforms(ell, m, S, hits, omega)  # (P, 2, F)
 

@@ -155,3 +155,16 @@ def test_bad_arguments_raise():
         M.precompute(st, np.array([[0.0, np.nan, 0.0]]))
     with pytest.raises(ValueError, match="frequencies"):
         M.precompute(st, np.zeros((1, 3)), frequencies=np.zeros((3,)))
+
+
+def test_a_lobe_meeting_the_screen_edge_on_is_finite():
+    """A normal tilted away from a turned screen (a second screen placement) sends the mirror ray
+    nearly along the screen plane: the spectrum and its Jacobian stay finite."""
+    from paper_repro.model.setup import turned_screen
+
+    theta = np.float32([[0.554, 0.610, 0.465, 0.343, 0.352, 0.341, -1.3187, -0.7811, 0.38215, 0.00625]])
+    p = SampleGrid(1.2, 256).points()[73, 199][None]
+    pre = M.precompute(turned_screen(desktop(), 90.0), p, MonitorEmission(0.7), dtype=jnp.float32)
+    gj = M.geometric_jacobian(jnp.asarray(theta), pre)
+    assert all(np.isfinite(np.asarray(v)).all() for v in gj)
+    assert np.isfinite(np.asarray(M.spectrum(jnp.asarray(theta), pre))).all()
