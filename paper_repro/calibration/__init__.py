@@ -10,19 +10,10 @@ The package exports the monitor calibration's API (imported on first use) (``cal
 ``load_emission``, ``check_screen``).
 """
 
-import importlib
+from ..lazy import lazy_api
 
 __all__ = ["BOUNDS", "KIND", "SCREEN_TOLERANCE", "calibrate_monitor", "check_screen", "load_emission", "save_emission"]
 
 
-def __getattr__(name):
-    """The monitor calibration's API, imported on first use (PEP 562), so that the simulator's
-    import of :mod:`~paper_repro.calibration.target` does not load the model."""
-    if name in __all__:
-        return getattr(importlib.import_module(".monitor", __name__), name)
-    try:  # a submodule, as an eager import of the API would have made it an attribute
-        return importlib.import_module(f".{name}", __name__)
-    except ModuleNotFoundError as exc:
-        if exc.name != f"{__name__}.{name}":
-            raise
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+__getattr__ = lazy_api(__name__, ".monitor", __all__)
+"""The API of :mod:`monitor` imported on first use (:func:`paper_repro.lazy.lazy_api`)."""

@@ -18,7 +18,7 @@ The package exports :mod:`~paper_repro.model.image_formation`'s API (imported on
 ``model.spectrum``, the parameter vector's layout ``model.UNKNOWNS``, ``model.pack``, ...).
 """
 
-import importlib
+from ..lazy import lazy_api
 
 __all__ = [
     "A_D",
@@ -55,15 +55,5 @@ __all__ = [
 ]
 
 
-def __getattr__(name):
-    """The image formation API, imported on first use (PEP 562), so that importing one module of
-    this package (the simulator imports ``setup``, ``patterns`` and Smith's G1) does not load the
-    analytic model."""
-    if name in __all__:
-        return getattr(importlib.import_module(".image_formation", __name__), name)
-    try:  # a submodule, as an eager import of the API would have made it an attribute
-        return importlib.import_module(f".{name}", __name__)
-    except ModuleNotFoundError as exc:
-        if exc.name != f"{__name__}.{name}":
-            raise
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+__getattr__ = lazy_api(__name__, ".image_formation", __all__)
+"""The API of :mod:`image_formation` imported on first use (:func:`paper_repro.lazy.lazy_api`)."""

@@ -55,8 +55,6 @@ from dataclasses import dataclass
 import jax.numpy as jnp
 import numpy as np
 
-from ..model.microfacet import smith_g1
-
 F0 = 0.06
 
 DISTRIBUTIONS = ("beckmann", "ggx")
@@ -240,6 +238,17 @@ def fresnel_conductor(cos_i, eta, k):
     t4 = t2 * s2
     rp = rs * (t3 - t4) / (t3 + t4)
     return 0.5 * (rp + rs)
+
+
+def smith_g1(cos_v, m):
+    r"""Smith's masking :math:`G_1` of a Beckmann surface of roughness ``m`` at cosine ``cos_v``:
+    Walter et al. 2007, Eq. 27 (rational approximation), :math:`a = 1/(m\tan\theta_v)`,
+    :math:`G_1 = (3.535a + 2.181a^2)/(1 + 2.276a + 2.577a^2)` for :math:`a < 1.6`, else 1. The
+    simulator's own, so that its BRDF does not depend on the analytic model's microfacet lobe."""
+    cos_v = jnp.clip(jnp.asarray(cos_v), 1e-6, 1.0)
+    a = cos_v / (m * jnp.sqrt(jnp.maximum(1.0 - cos_v**2, 1e-24)))
+    g = (3.535 * a + 2.181 * a**2) / (1.0 + 2.276 * a + 2.577 * a**2)
+    return jnp.where(a < 1.6, g, 1.0)
 
 
 def smith_g1_ggx(cos_v, alpha):

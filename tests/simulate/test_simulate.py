@@ -21,9 +21,9 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def test_simulator_does_not_import_the_analytic_model():
     """The simulator must never call the analytic model (docs/conventions.md): of ``paper_repro.model``
-    it may use the geometry, the patterns, Fresnel and Smith's shadowing, not the image formation
-    model's Gaussians, lobes or spectra."""
-    forbidden = {"image_formation", "diffuse", "specular", "quadrature", "gaussians", "emission", "blocks"}
+    it may use the capture geometry and the patterns the screen shows, not the image formation
+    model's Gaussians, lobes (the microfacet lobe included) or spectra."""
+    forbidden = {"image_formation", "diffuse", "specular", "quadrature", "gaussians", "emission", "blocks", "microfacet"}
     offenders = []
     for f in (ROOT / "paper_repro" / "simulate").rglob("*.py"):
         for node in ast.walk(ast.parse(f.read_text())):
@@ -41,6 +41,15 @@ def test_simulator_does_not_import_the_analytic_model():
     loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     # nor loaded through a package (Gaussian algebra comes with the patterns' window, not a model term)
     assert not {f"paper_repro.model.{m}" for m in forbidden - {"gaussians"}} & set(loaded), loaded
+
+
+def test_the_simulators_smith_shadowing_is_walters():
+    """The simulator's own Smith G1 (Walter et al. 2007, Eq. 27) is the one the fit's microfacet lobe uses."""
+    from paper_repro.model import microfacet
+
+    cos = np.linspace(0.01, 1.0, 200)
+    for m in (0.01, 0.1, 0.5):
+        np.testing.assert_array_equal(np.asarray(brdf.smith_g1(cos, m)), np.asarray(microfacet.smith_g1(cos, m)))
 
 
 def test_beckmann_is_normalised_and_matches_the_half_vector_gaussian():
