@@ -17,7 +17,10 @@ Sections of the report:
   spectral peak, measured against the adaptive reference), per glossiness (paper Sec. 6:
   "several orders of magnitude faster"; goal >= 1000x).
 * ``lm_comparison``: the per-pixel LM against optimistix's and jaxopt's (``--lm-pixels``).
-* ``fit``: a whole reconstruction, first with an empty compilation cache, then warm (``--fit-capture``).
+* ``fit``: a whole reconstruction, first with an empty compilation cache, then warm (``--fit-capture``;
+  goal at 1024 x 1024: <= 120 s with compilation, <= 8 GiB).
+* ``fit_placements``: the same with other screen placements fitted jointly (``--fit-placement``), and
+  the joint stage's share of the time (:mod:`paper_repro.fit.placements`, this project's extension).
 * ``calibrate``: the monitor calibration of App. A at the default 400 pixels, cold, again in the
   same process and warm (``--calibrate-capture``; goals <= 60 s cold, <= 10 s warm).
 """
@@ -216,36 +219,50 @@ def bench_lm(P: int = 4096, steps=(4, 8, 16), repeat: int = 2) -> dict:
     return {"pixels": P, "rows": rows}
 
 
+PROCESS_IMPORTS = "from paper_repro import calibration, fit\nfrom paper_repro.capture import store\n"
+"""What the code of :func:`bench_fit` and :func:`bench_calibrate` run in their processes imports."""
+
+
 def _cold_and_warm(code: str) -> tuple[dict, dict]:
     """Run the Python ``code`` (which prints one JSON line last) in two fresh processes sharing an
     empty compilation cache: the first compiles (``cold``), the second loads (``warm``)."""
 
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "PAPER_REPRO_JAX_CACHE": cache}
-        runs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env) for _ in range(2)]
+        runs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env) for _ in range(2)]
+    for r in runs:
+        if r.returncode:
+            raise RuntimeError(f"the benchmark's process failed: {(r.stderr.strip().splitlines() or ['(no output)'])[-1]}")
     cold, warm = (json.loads(r.stdout.strip().splitlines()[-1]) for r in runs)
     return cold, warm
 
 
-def bench_fit(capture: str, monitor: str, per_pixel_size: int | None = None) -> dict:
+def bench_fit(capture: str, monitor: str, per_pixel_size: int | None = None, more=()) -> dict:
     """Wall time per stage, CPU time and peak memory of a whole reconstruction, in a fresh process
     with an empty compilation cache (compilation included, as the first ``paper-repro fit`` on a
     machine pays it), then once more in another process that finds the programs in the cache
-    (``warm``: every later fit of a capture of that size)."""
+    (``warm``: every later fit of a capture of that size). ``more``: capture stores of other
+    screen placements, fitted jointly (:mod:`paper_repro.fit.placements`); ``placements_share`` is
+    then the joint stage's part of the total time."""
     code = (
         "import json, resource, time\n"
-        "from paper_repro import calibration, fit, store\n"
-        f"ds = store.open_capture({capture!r}); em = calibration.load_emission({monitor!r})\n"
+        + PROCESS_IMPORTS
+        + f"ds = store.open_capture({capture!r}); em = calibration.load_emission({monitor!r})\n"
         f"cfg = fit.FitConfig() if {per_pixel_size!r} is None else fit.FitConfig(high_res=({per_pixel_size!r}, 4))\n"
-        "res = fit.reconstruct(ds, em, cfg, progress=False)\n"
+        + f"more = [store.open_capture(p) for p in {[str(p) for p in more]!r}]\n"
+        "res = fit.reconstruct(ds, em, cfg, progress=False, more=more)\n"
         "ru = resource.getrusage(resource.RUSAGE_SELF)\n"
         "print(json.dumps({'timings_s': res.attrs['timings_s'], 'size': ds.sizes['y'], 'stages': res.attrs['stages'], "
         "'cpu_s': ru.ru_utime + ru.ru_stime, 'peak_rss_gib': ru.ru_maxrss / 2**20}))\n"
     )
     cold, warm = _cold_and_warm(code)
     paper = {"coupled": 15 * 60.0, "per_pixel": 90 * 60.0, "upsample": 10 * 60.0, "total": 2 * 3600.0}
-    return {"capture": capture, **cold, "warm": {k: warm[k] for k in ("timings_s", "cpu_s", "peak_rss_gib")},
-            "paper_matlab_quad_core_s": paper, "goal_total_s": 120.0 if cold["size"] == 1024 else None, "goal_peak_rss_gib": 8.0}
+    report = {"capture": capture, **cold, "warm": {k: warm[k] for k in ("timings_s", "cpu_s", "peak_rss_gib")},
+              "paper_matlab_quad_core_s": paper, "goal_total_s": 120.0 if cold["size"] == 1024 and not more else None, "goal_peak_rss_gib": 8.0}
+    if more:
+        share = lambda t: t["placements"] / t["total"]
+        report.update(placements=[str(p) for p in more], placements_share=share(cold["timings_s"]), warm_placements_share=share(warm["timings_s"]))
+    return report
 
 
 def bench_calibrate(capture: str, n_pixels: int = 400) -> dict:
@@ -256,8 +273,8 @@ def bench_calibrate(capture: str, n_pixels: int = 400) -> dict:
     in the cache (``warm``)."""
     code = (
         "import json, time\n"
-        "from paper_repro import calibration, store\n"
-        f"ds = store.open_capture({capture!r}); times = []\n"
+        + PROCESS_IMPORTS
+        + f"ds = store.open_capture({capture!r}); times = []\n"
         "for _ in range(2):\n"
         f"    t = time.perf_counter(); em, rep = calibration.calibrate_monitor(ds, reference_albedo=0.8, n_pixels={n_pixels})\n"
         "    times.append(time.perf_counter() - t)\n"
@@ -282,6 +299,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--lm-pixels", type=int, default=4096, help="pixels of the LM comparison (0: skip)")
     ap.add_argument("--fit-capture", default=None, help="capture store to reconstruct (e.g. data/pynchon_1024.zarr)")
     ap.add_argument("--fit-monitor", default=None, help="monitor calibration JSON for --fit-capture")
+    ap.add_argument("--fit-placement", action="append", default=[], metavar="STORE",
+                    help="fit --fit-capture jointly with this capture of another screen placement (repeatable), reported as fit_placements")
     ap.add_argument("--calibrate-capture", default=None, help="white-paper capture store to time the monitor calibration on (e.g. data/paper_128.zarr)")
     ap.add_argument("--skip", nargs="*", default=[], choices=["model", "quadrature", "simulate"], help="sections to leave out")
     args = ap.parse_args(argv)
@@ -295,7 +314,7 @@ def main(argv=None) -> dict:
     if args.lm_pixels:
         report["lm_comparison"] = bench_lm(args.lm_pixels)
     if args.fit_capture:
-        report["fit"] = bench_fit(args.fit_capture, args.fit_monitor)
+        report["fit_placements" if args.fit_placement else "fit"] = bench_fit(args.fit_capture, args.fit_monitor, more=args.fit_placement)
     if args.calibrate_capture:
         report["calibrate"] = bench_calibrate(args.calibrate_capture)
     # Merge into an existing report (other benchmarks write their own sections).
@@ -320,11 +339,14 @@ def main(argv=None) -> dict:
     for r in report.get("lm_comparison", {}).get("rows", []):
         print(f"LM {r['solver']:<10} {r['iterations']:>2} iterations: {r['seconds']:.2f} s, median cost {r['median_cost']:.3g}, "
               f"{100 * r['share_within_1pct_of_best']:.0f}% of pixels within 1% of the best")
-    if "fit" in report:
-        f = report["fit"]
-        for label, r in (("empty compilation cache", f), ("warm compilation cache", f["warm"])):
-            print(f"fit {f['size']}x{f['size']}, {label}: " + ", ".join(f"{k} {v:.1f} s" for k, v in r["timings_s"].items())
+    for key in ("fit", "fit_placements"):
+        f = report.get(key)
+        for label, r in () if f is None else (("empty compilation cache", f), ("warm compilation cache", f["warm"])):
+            print(f"{key} {f['size']}x{f['size']}, {label}: " + ", ".join(f"{k} {v:.1f} s" for k, v in r["timings_s"].items())
                   + f"; peak {r['peak_rss_gib']:.2f} GiB (paper: about 2 h in Matlab on a quad-core laptop)")
+        if f is not None and "placements_share" in f:
+            print(f"{key}: the joint stage over {1 + len(f['placements'])} screen placements takes {100 * f['placements_share']:.0f} % "
+                  f"of the fit ({100 * f['warm_placements_share']:.0f} % warm)")
     if "calibrate" in report:
         c = report["calibrate"]
         print(f"monitor calibration, {c['pixels']} pixels: {c['cold_s']:.1f} s with an empty compilation cache (goal 60 s), "

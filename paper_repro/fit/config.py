@@ -42,7 +42,9 @@ class FitConfig:
     ``uncertainty``       project   per-pixel standard deviations in the result
                                     (:mod:`paper_repro.fit.uncertainty`)
     ``placement_iterations`` project LM steps of the joint per-pixel fit over several screen
-                                    placements (:mod:`paper_repro.fit.placements`; only with them)
+                                    placements (:mod:`paper_repro.fit.placements`; only with them), at most
+    ``placement_tolerance`` project ... a pixel stops once its joint cost falls by less than this
+                                    fraction over a round of ``placements.ROUND`` steps (converged)
     ``lobe``              both      ``"app_c"``: App. C's lobe (the paper's); ``"microfacet"``: the
                                     Beckmann microfacet lobe's moments (this project's default,
                                     :data:`paper_repro.model.SPECULAR_LOBES`)
@@ -72,6 +74,7 @@ class FitConfig:
     neighbour_passes: int = 2
     uncertainty: bool = True
     placement_iterations: int = 60
+    placement_tolerance: float = 1e-4
     lobe: str = "microfacet"
 
     def __post_init__(self):

@@ -60,11 +60,19 @@ def check_placements(ds: xr.Dataset, more) -> None:
             raise UserError(f"{where} was taken with another screen (aspect or size differ): use the same monitor in every placement")
 
 
+ROUND = 10
+"""LM steps between two convergence checks of :func:`refine`."""
+
+
 def refine(ms: list[Measurements], theta: Float[np.ndarray, "P 10"], iterations: int, emission: MonitorEmission, cfg: FitConfig,
            rows: int) -> Float[np.ndarray, "P 10"]:
-    """``iterations`` Levenberg-Marquardt steps per pixel on the joint objective of the captures
-    ``ms`` (the same N x N pixels, one per screen placement; module doc) from ``theta`` (N*N, 10),
-    in bands of ``rows`` rows and blocks of :data:`paper_repro.model.blocks.BLOCK` pixels."""
+    """Up to ``iterations`` Levenberg-Marquardt steps per pixel on the joint objective of the
+    captures ``ms`` (the same N x N pixels, one per screen placement; module doc) from ``theta``
+    (N*N, 10), in bands of ``rows`` rows and blocks of :data:`paper_repro.model.blocks.BLOCK` pixels.
+
+    The steps run in rounds of :data:`ROUND`; a pixel whose cost fell by less than
+    ``cfg.placement_tolerance`` of itself over a round has converged and takes no more (most of a
+    capture converges well before the slowest pixels of a wide-lobe valley)."""
     N = ms[0].Z.shape[0]
     theta = np.asarray(theta, np.float32).reshape(N, N, -1)
     out = np.empty_like(theta)
@@ -74,13 +82,31 @@ def refine(ms: list[Measurements], theta: Float[np.ndarray, "P 10"], iterations:
         parts = [Measurements(m.Z[ys], m.mask[ys], m.points[ys], m.frequencies, m.setup) for m in ms]
         pres = [precomputed(part, emission, cfg) for part in parts]
         datas = [stage_data(part, pre, cfg) for part, pre in zip(parts, pres)]
-        th = theta[ys].reshape(-1, theta.shape[-1])
-        band = np.empty_like(th)
-        for i in range(0, len(th), blocks.BLOCK):
-            n = min(blocks.BLOCK, len(th) - i)
-            idx = blocks.padded(np.arange(i, i + n))
-            sub_d = tuple(blocks.take(d, idx) for d in datas)
-            sub_p = tuple(p._replace(pixels=blocks.take(p.pixels, idx)) for p in pres)
-            band[i : i + n] = np.asarray(lm.lm_pixels(th[idx], sub_d, sub_p, pri, iterations)[0])[:n]
+        band = theta[ys].reshape(-1, theta.shape[-1]).copy()
+        cost = np.full(len(band), np.inf, np.float32)
+        active = np.arange(len(band))
+        for done in range(0, iterations, ROUND):
+            steps = min(ROUND, iterations - done)
+            band[active], new = _lm_blocks(band[active], active, datas, pres, pri, steps)
+            going = cost[active] - new > cfg.placement_tolerance * new
+            cost[active] = new
+            active = active[going]
+            if not len(active):
+                break
         out[ys] = band.reshape(ys.stop - ys.start, N, -1)
     return out.reshape(N * N, -1)
+
+
+def _lm_blocks(th, pixels, datas, pres, pri, iterations):
+    """:func:`paper_repro.fit.lm.lm_pixels` on the pixels ``pixels`` of a band from ``th`` (one row
+    each), block by block: (theta, cost)."""
+    th_out, cost = np.empty_like(th), np.empty(len(th), np.float32)
+    for i in range(0, len(th), blocks.BLOCK):
+        n = min(blocks.BLOCK, len(th) - i)
+        local = blocks.padded(np.arange(i, i + n))
+        idx = pixels[local]
+        sub_d = tuple(blocks.take(d, idx) for d in datas)
+        sub_p = tuple(p._replace(pixels=blocks.take(p.pixels, idx)) for p in pres)
+        t, c = lm.lm_pixels(th[local], sub_d, sub_p, pri, iterations)
+        th_out[i : i + n], cost[i : i + n] = np.asarray(t)[:n], np.asarray(c)[:n]
+    return th_out, cost

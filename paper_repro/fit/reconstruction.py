@@ -178,15 +178,16 @@ def reconstruct(ds: xr.Dataset, emission: MonitorEmission, cfg: FitConfig = FitC
             raise store.StoreError(f"{out} exists; pass overwrite=True (--overwrite) to replace it")
         store.check_replaceable(out, "result")
     placements.check_placements(ds, more)
+    t0 = time.perf_counter()  # the timings' "load": reading the spectra
     full = measurements(ds, cfg.saturation)
     others = [measurements(d, cfg.saturation) for d in more]
     work_path = Path(work_dir) if work_dir is not None else (None if out is None else out.with_name(out.name + ".partial"))
     work = None if work_path is None else WorkDir(work_path, config_key(cfg, emission, full, others))
     if work is None:
-        return _reconstruct(ds, full, emission, cfg, out, overwrite, progress, client, work, others)
+        return _reconstruct(ds, full, emission, cfg, out, overwrite, progress, client, work, others, t0)
     work.open()
     try:
-        return _reconstruct(ds, full, emission, cfg, out, overwrite, progress, client, work, others)
+        return _reconstruct(ds, full, emission, cfg, out, overwrite, progress, client, work, others, t0)
     finally:  # kept for resuming when interrupted (and always when the caller named it)
         if work_dir is None and not isinstance(sys.exc_info()[1], KeyboardInterrupt):
             work.remove()
@@ -195,11 +196,8 @@ def reconstruct(ds: xr.Dataset, emission: MonitorEmission, cfg: FitConfig = FitC
 
 
 def _reconstruct(ds, full: Measurements, emission, cfg: FitConfig, out, overwrite, progress, client, work: WorkDir | None,
-                 others: list[Measurements]) -> xr.Dataset:
-
-
+                 others: list[Measurements], t0: float) -> xr.Dataset:
     timings = {}
-    t0 = time.perf_counter()
     N = full.Z.shape[0]
     coupled, (hi, hi_iters) = stage_plan(N, cfg)
     timings["load"] = time.perf_counter() - t0
@@ -260,7 +258,7 @@ def _reconstruct(ds, full: Measurements, emission, cfg: FitConfig, out, overwrit
     ms_hi = [m_hi] + [downsample(m, hi) for m in others]
     if others:
         t = time.perf_counter()
-        bar.set_description(f"fit: {hi}x{hi} per pixel, {len(ms_hi)} screen placements, {cfg.placement_iterations} iterations")
+        bar.set_description(f"fit: {hi}x{hi} per pixel, {len(ms_hi)} screen placements, up to {cfg.placement_iterations} iterations")
         theta_hi = placements.refine(ms_hi, theta_hi.reshape(hi * hi, -1), cfg.placement_iterations, emission, cfg, rows).reshape(hi, hi, -1)
         timings["placements"] = time.perf_counter() - t
         bar.update(1)

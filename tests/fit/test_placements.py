@@ -10,8 +10,10 @@ import pytest
 import xarray as xr
 
 from paper_repro import model
+from paper_repro.capture.readers import Measurements
 from paper_repro.errors import UserError
-from paper_repro.fit import lm, placements, uncertainty
+from paper_repro.fit import FitConfig, lm, placements, uncertainty
+from paper_repro.fit.stages import precomputed
 from paper_repro.model.emission import MonitorEmission
 from paper_repro.model.setup import desktop, turned_screen
 
@@ -64,6 +66,32 @@ def test_the_joint_objective_adds_the_data_terms(two_placements):
     np.testing.assert_allclose(np.asarray(lm.pixel_costs(jnp.asarray(theta), datas, pres, pri)), c, rtol=1e-4)
     with pytest.raises(ValueError, match="tuples of equal length"):
         lm.normal_equations(jnp.asarray(theta), datas, pres[:1], pri)
+
+
+def test_refine_stops_each_pixel_once_it_has_converged():
+    """The joint LM runs in rounds of ``placements.ROUND`` steps: with an infinite tolerance every
+    pixel stops after the first round (the result of one round, exactly); with the default one it
+    ends where the pixels that never stop end (the a_d-a_s trade resolved alike)."""
+    rng = np.random.default_rng(4)
+    n, em = 12, MonitorEmission(0.7)
+    g = np.linspace(-0.4, 0.4, n)
+    points = np.stack(np.broadcast_arrays(g[None, :], g[:, None], 0.0 * g[:, None]), -1)
+    theta = model.pack(rng.uniform(0.3, 0.6, (n * n, 3)), rng.uniform(0.03, 0.08, (n * n, 3)), rng.uniform(0.15, 0.3, n * n),
+                       rng.uniform(1.2, 1.6, n * n), rng.normal(0, 0.03, (n * n, 2))).astype(np.float32)
+    ms = []
+    for setup in (desktop(), turned_screen(desktop(), 90.0)):
+        m = Measurements(np.zeros(0), np.zeros(0), points, model.patterns.capture_frequencies(), setup)
+        Z = np.asarray(model.spectrum(jnp.asarray(theta), precomputed(m, em, FitConfig())))
+        Z = (Z + 5e-4 * (rng.normal(size=Z.shape) + 1j * rng.normal(size=Z.shape))).astype(np.complex64)
+        ms.append(m._replace(Z=Z.reshape(n, n, *Z.shape[1:]), mask=np.ones(Z.shape, bool).reshape(n, n, *Z.shape[1:])))
+    start = theta.copy()
+    start[:, model.A_D] *= 1.3
+    start[:, model.A_S] *= 0.3
+    run = lambda iterations, tolerance: placements.refine(ms, start, iterations, em, FitConfig(placement_tolerance=tolerance), rows=n)
+    np.testing.assert_array_equal(run(3 * placements.ROUND, np.inf), run(placements.ROUND, 0.0))
+    err = lambda t: float(np.median(np.abs(t[:, model.A_D] / theta[:, model.A_D] - 1)))
+    stopping, never = run(60, FitConfig().placement_tolerance), run(60, -np.inf)
+    assert err(stopping) < 0.05 and abs(err(stopping) - err(never)) < 0.01, (err(stopping), err(never))
 
 
 def _capture(setup, n=4, shift=0.0):
