@@ -30,8 +30,9 @@ paper = fit["paper_matlab_quad_core_s"]
 # ## The stages, grouped as the paper groups them
 # Coupled = the regularized 32/64/128 stages with the upsampling between them; per pixel = the
 # independent 512 x 512 solve (with the normal search of outlier pixels); upsampling = Sec. 7.2
-# to the full 1024 x 1024. Loading the capture (reading the spectra and the saturation mask) has
-# no counterpart in the paper's breakdown and is shown on its own.
+# to the full 1024 x 1024. Loading the capture (reading the spectra and the saturation mask) and
+# this project's per-pixel error bars (`fit.uncertainty`) have no counterpart in the paper's
+# breakdown and are counted on their own.
 
 # %%
 ours = {
@@ -39,6 +40,7 @@ ours = {
     "coupled": sum(v for k, v in t.items() if k.startswith("coupled_")) + t["upsample_to_per_pixel"],
     "per_pixel": t["per_pixel"],
     "upsample": t["upsample_to_data"],
+    "uncertainty": t.get("uncertainty", 0.0),
 }
 stages = ["coupled", "per_pixel", "upsample"]
 labels = {"load": "load", "coupled": "low-res,\nregularized", "per_pixel": "high-res,\nper pixel", "upsample": "final\nupsampling"}
@@ -64,7 +66,7 @@ figures.save(fig, "13_sec8_1_performance")
 print(f"{'stage':<12}{'paper (s)':>11}{'ours (s)':>10}")
 for s in stages:
     print(f"{s:<12}{paper[s]:>11.0f}{ours[s]:>10.0f}")
-print(f"{'total':<12}{paper['total']:>11.0f}{t['total']:>10.0f}   (ours includes {ours['load']:.0f} s of loading)")
+print(f"{'total':<12}{paper['total']:>11.0f}{t['total']:>10.0f}   (ours includes {ours['load']:.0f} s of loading, {ours['uncertainty']:.0f} s of error bars)")
 print(f"peak memory {fit['peak_rss_gib']:.1f} GiB (goal {fit['goal_peak_rss_gib']:.0f}); total goal {fit['goal_total_s']:.0f} s")
 print(f"with the compiled programs already in the cache (every later fit): total {fit['warm']['timings_s']['total']:.0f} s")
 
@@ -78,13 +80,13 @@ ws = Workspace.from_env()
 rows = {name: ws.result(name).attrs["timings_s"] for name in ("mix", "pynchon", "eco", "crumpled", "tile", "bluebook")}
 fig, ax = plt.subplots(figsize=(7.5, 3.2), constrained_layout=True)
 bottom = np.zeros(len(rows))
-keys = ["load", "coupled", "per_pixel", "upsample_to_data"]
+keys = ["load", "coupled", "per_pixel", "uncertainty", "upsample_to_data"]
 for key in keys:
     vals = np.array([sum(v for k, v in r.items() if k.startswith(key) or (key == "coupled" and k == "upsample_to_per_pixel")) for r in rows.values()])
     ax.barh(list(rows), vals, left=bottom, label=key.replace("_", " "))
     bottom += vals
 ax.set_xlabel("seconds")
 ax.set_title(f"this run's fits at {ws.size} x {ws.size}")
-ax.legend(ncol=4, fontsize=8, loc="lower right")
+ax.legend(ncol=5, fontsize=8, loc="lower right")
 ax.invert_yaxis()
 figures.save(fig, "13_sec8_1_workspace_fits")
