@@ -87,6 +87,6 @@ for key in keys:
     bottom += vals
 ax.set_xlabel("seconds")
 ax.set_title(f"this run's fits at {ws.size} x {ws.size}")
-ax.legend(ncol=5, fontsize=8, loc="lower right")
+ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
 ax.invert_yaxis()
 figures.save(fig, "13_sec8_1_workspace_fits")
