@@ -340,11 +340,13 @@ def main(argv=None) -> dict:
         print(f"LM {r['solver']:<10} {r['iterations']:>2} iterations: {r['seconds']:.2f} s, median cost {r['median_cost']:.3g}, "
               f"{100 * r['share_within_1pct_of_best']:.0f}% of pixels within 1% of the best")
     for key in ("fit", "fit_placements"):
-        f = report.get(key)
-        for label, r in () if f is None else (("empty compilation cache", f), ("warm compilation cache", f["warm"])):
+        if key not in report:
+            continue
+        f = report[key]
+        for label, r in (("empty compilation cache", f), ("warm compilation cache", f["warm"])):
             print(f"{key} {f['size']}x{f['size']}, {label}: " + ", ".join(f"{k} {v:.1f} s" for k, v in r["timings_s"].items())
                   + f"; peak {r['peak_rss_gib']:.2f} GiB (paper: about 2 h in Matlab on a quad-core laptop)")
-        if f is not None and "placements_share" in f:
+        if "placements_share" in f:
             print(f"{key}: the joint stage over {1 + len(f['placements'])} screen placements takes {100 * f['placements_share']:.0f} % "
                   f"of the fit ({100 * f['warm_placements_share']:.0f} % warm)")
     if "calibrate" in report:
