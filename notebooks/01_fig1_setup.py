@@ -23,7 +23,7 @@ import numpy as np
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from paper_repro import figures, render
-from paper_repro.model.setup import desktop
+from paper_repro.capture.setup import desktop
 from paper_repro.pipeline import Workspace
 
 setup = desktop()

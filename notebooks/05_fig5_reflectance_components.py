@@ -18,8 +18,8 @@ import numpy as np
 from paper_repro import figures, model
 from paper_repro.model import specular
 from paper_repro.model.emission import MonitorEmission
-from paper_repro.model.patterns import window
-from paper_repro.model.setup import desktop
+from paper_repro.capture.patterns import window
+from paper_repro.capture.setup import desktop
 
 setup = desktop()
 emission = MonitorEmission()

@@ -17,7 +17,7 @@ import numpy as np
 
 from paper_repro import figures
 from paper_repro.figures import panels
-from paper_repro.model import setup
+from paper_repro.capture import setup
 from paper_repro.pipeline import CALIBRATION, Workspace
 from paper_repro.simulate.display import Display
 

@@ -26,7 +26,8 @@ import numpy as np
 
 from paper_repro import calibration, figures
 from paper_repro.figures import walkthrough
-from paper_repro.model import emission, setup
+from paper_repro.capture import setup
+from paper_repro.model import emission
 from paper_repro.pipeline import CALIBRATION, REFERENCE_ALBEDO, Workspace
 from paper_repro.simulate.display import Display
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from paper_repro import figures
 from paper_repro.figures import panels, pixel, pixel_plots, walkthrough
-from paper_repro.model import patterns
+from paper_repro.capture import patterns
 from paper_repro.pipeline import Workspace
 
 ws = Workspace.from_env()

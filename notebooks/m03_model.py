@@ -38,9 +38,10 @@ import numpy as np
 
 from paper_repro import figures, model
 from paper_repro.figures import walkthrough
-from paper_repro.model import diffuse, patterns, quadrature
+from paper_repro.capture import patterns
+from paper_repro.model import diffuse, quadrature
 from paper_repro.model.emission import MonitorEmission
-from paper_repro.model.setup import desktop
+from paper_repro.capture.setup import desktop
 
 setup, emission = desktop(), MonitorEmission()
 p = np.array([0.3, -0.2, 0.0])  # a point right of and below the sample centre

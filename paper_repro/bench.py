@@ -44,9 +44,10 @@ import numpy as np
 
 from . import model
 from .fit import initial, lm
-from .model import patterns, quadrature
+from .capture import patterns
+from .model import quadrature
 from .model.emission import MonitorEmission
-from .model.setup import SampleGrid, desktop
+from .capture.setup import SampleGrid, desktop
 
 
 def _best_time(fn, repeat: int) -> float:

@@ -125,7 +125,7 @@ def _patterns(args) -> int:
     from tqdm import tqdm
 
     from .model.emission import binary_frames
-    from .model.patterns import capture_frequencies, capture_plan, held_out_frequencies, pattern_image
+    from .capture.patterns import capture_frequencies, capture_plan, held_out_frequencies, pattern_image
 
     if args.width < 16 or args.height < 16:
         raise UserError(f"screen size {args.width}x{args.height} is too small (--width and --height must be >= 16 pixels)")
@@ -171,7 +171,7 @@ def _positive(name: str, value, minimum: int = 1) -> None:
 
 
 def _simulate(args) -> int:
-    from .model.setup import PRESETS, turned_screen
+    from .capture.setup import PRESETS, turned_screen
     from .simulate.capture import simulate
     from .simulate.samples import make
 
@@ -427,7 +427,7 @@ ENVIRONMENT_ERRORS = (errno.EACCES, errno.EPERM, errno.EROFS, errno.ENOSPC, errn
 def _parser() -> argparse.ArgumentParser:
     from importlib.metadata import PackageNotFoundError, version
 
-    from .model.patterns import CALIBRATION_SQUARE
+    from .capture.patterns import CALIBRATION_SQUARE
     from .simulate.samples import GENERATORS
 
     try:

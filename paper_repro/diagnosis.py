@@ -69,7 +69,7 @@ from . import evaluate, fit, model
 from .capture import readers
 from .capture.store import open_capture
 from .fit import lm
-from .model import blocks, diffuse, fresnel, gaussians as G, patterns, specular
+from .model import blocks, diffuse, fresnel, gaussians as G, specular
 from .pipeline import Workspace
 from .simulate import brdf, samples
 from .simulate.camera import Camera
@@ -250,7 +250,7 @@ def _diffuse_block(p, x0, d, T, t, omega, nodes, radius, aspect, emission, appen
 
 
 def _window_gaussian(aspect):
-    return patterns.window_gaussian(aspect)
+    return G.window_gaussian(aspect)
 
 
 def diffuse_gaussians(x0, d):

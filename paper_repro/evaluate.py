@@ -36,7 +36,7 @@ from .fit import FitConfig, fit_pixels, maps, placements, results
 from .fit.results import render_lobe, valid_map
 from .model import fresnel
 from .model.emission import MonitorEmission
-from .model.setup import Setup
+from .capture.setup import Setup
 
 SPECULAR_VISIBLE = 0.05
 """Mean specular albedo above which a pixel's lobe is scored (a_s and log sigma errors)."""

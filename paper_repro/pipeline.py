@@ -10,7 +10,7 @@ before nbval.
 
 A fit may also use other screen placements of the same sample (:mod:`paper_repro.fit.placements`):
 ``ws.result("eco", placements=(90,))`` simulates the capture with the screen turned by 90 degrees
-(:func:`paper_repro.model.setup.turned_screen`) and fits both; its files carry ``+screen90``.
+(:func:`paper_repro.capture.setup.turned_screen`) and fits both; its files carry ``+screen90``.
 
 The workspace comes from the environment: ``PAPER_REPRO_SIZE`` (pixels per side, default 128),
 ``PAPER_REPRO_DATA`` (captures, default ``data/``), ``PAPER_REPRO_RESULTS`` (calibrations, fits,
@@ -35,7 +35,7 @@ from .calibration import calibrate_monitor, load_emission, save_emission
 from .capture.store import open_capture
 from .fit import FitConfig, code_fingerprint, reconstruct
 from .fit.results import open_result
-from .model.setup import PRESETS, turned_screen
+from .capture.setup import PRESETS, turned_screen
 from .simulate import samples
 from .simulate.camera import Camera
 from .simulate.capture import simulate
@@ -128,7 +128,7 @@ class Workspace:
 
     def placement(self, name: str, azimuth: float):
         """The capture of sample ``name`` with its screen turned by ``azimuth`` degrees about the
-        sample's normal, the camera fixed (:func:`paper_repro.model.setup.turned_screen`), simulated
+        sample's normal, the camera fixed (:func:`paper_repro.capture.setup.turned_screen`), simulated
         when missing or made with another camera."""
 
         path = self.placement_path(name, azimuth)

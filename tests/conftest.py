@@ -20,7 +20,7 @@ def model_spectra():
     ``pts`` (P, 3) with unknowns ``theta`` (P, 10), desktop setup, c_E = 0.7, float32."""
     from paper_repro import model
     from paper_repro.model.emission import MonitorEmission
-    from paper_repro.model.setup import desktop
+    from paper_repro.capture.setup import desktop
 
     def make(pts, theta):
         pre = model.precompute(desktop(), pts, MonitorEmission(0.7), dtype=jnp.float32)

@@ -23,7 +23,7 @@ from paper_repro.capture import manifest, photo_io, readers, store
 from paper_repro.export import textures
 from paper_repro.fit import reconstruction, results
 from paper_repro.model.emission import MonitorEmission
-from paper_repro.model.setup import laptop
+from paper_repro.capture.setup import laptop
 
 EMISSION = MonitorEmission(1 / 1.5)
 """A plausible calibration (the simulated camera's scale): these tests check safety, not accuracy."""

@@ -8,9 +8,9 @@ import pytest
 
 from paper_repro import diagnosis as dg, fit, model
 from paper_repro.capture import readers
-from paper_repro.model import patterns
+from paper_repro.capture import patterns
 from paper_repro.model.emission import MonitorEmission
-from paper_repro.model.setup import desktop
+from paper_repro.capture.setup import desktop
 
 EMISSION = MonitorEmission(0.66, 0.8, 0.65, 0.1)
 POINTS = np.array([[0.0, 0.0, 0.0], [0.5, -0.4, 0.0], [-0.55, 0.5, 0.0]])
@@ -55,7 +55,7 @@ def test_lobe_quadratures_against_the_model():
 def tiny():
     """Measurements of a 4 x 4 ECO-like patch (wide lobe, tilted normals) made by the model plus
     a perturbation (so that the fit from the truth moves), and the truth theta (16, 10)."""
-    from paper_repro.model.setup import SampleGrid
+    from paper_repro.capture.setup import SampleGrid
 
     rng = np.random.default_rng(5)
     points = SampleGrid(1.2, 4).points()

@@ -43,7 +43,7 @@ import numpy as np
 from scipy import ndimage, optimize
 from scipy.spatial.transform import Rotation
 
-from ..model.setup import SampleGrid, Setup
+from ..capture.setup import SampleGrid, Setup
 from . import detection
 from .target import CalibrationTarget, PinholeCamera
 

@@ -33,7 +33,7 @@ from .. import model
 from ..capture.readers import measurements
 from ..errors import UserError
 from ..model.emission import MonitorEmission
-from ..model.setup import Setup
+from ..capture.setup import Setup
 
 BOUNDS = ([1e-3, 0.05, 0.05, -2.0], [1e3, 10.0, 10.0, 2.0])
 """Bounds of (c_E, s_x, s_y, m_y) in the fit (this project's; the paper gives none)."""

@@ -1,7 +1,7 @@
 """Real captures in and out: photo folders (linear EXR or 16-bit TIFF) and a geometry YAML.
 
-A capture folder holds one image per photo of :func:`paper_repro.model.patterns.capture_plan`, named by
-:attr:`paper_repro.model.patterns.Photo.name` (``w+040+000_k1.exr``, ``window.exr``, ``black.exr``,
+A capture folder holds one image per photo of :func:`paper_repro.capture.patterns.capture_plan`, named by
+:attr:`paper_repro.capture.patterns.Photo.name` (``w+040+000_k1.exr``, ``window.exr``, ``black.exr``,
 optionally ``calibration.exr``), rectified to the sample plane, and ``geometry.yaml``:
 
 .. code-block:: yaml
@@ -27,8 +27,8 @@ import xarray as xr
 import yaml
 
 from ..errors import UserError
-from ..model import patterns
-from ..model.setup import Setup
+from ..capture import patterns
+from ..capture.setup import Setup
 from .store import PHOTO_KINDS, SCHEMA_VERSION, clipped_measurements, clipped_variable, photo_groups
 
 SUFFIXES = (".exr", ".tif", ".tiff")

@@ -9,7 +9,7 @@ from typing import NamedTuple
 import numpy as np
 import xarray as xr
 
-from ..model.setup import SampleGrid, Setup
+from ..capture.setup import SampleGrid, Setup
 from . import store
 
 

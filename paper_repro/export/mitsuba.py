@@ -76,7 +76,7 @@ import numpy as np
 from ..evaluate import relight_renderings
 from ..model.emission import MonitorEmission
 from ..model.fresnel import F0
-from ..model.setup import SampleGrid, Setup
+from ..capture.setup import SampleGrid, Setup
 from ..render import MAP_NAMES, Disk, as_light, psnr, render_maps
 from . import textures as tx
 

@@ -79,7 +79,7 @@ def srgb(images, exposure: float | None = None, percentile: float = 99.0) -> tup
 
 def quarter_turns(E, reference_azimuth_deg: float = -90.0) -> int:
     """Quarter turns (0-3) about the sample normal between the capture camera (azimuth
-    ``reference_azimuth_deg``, -90: on the -y side, as in :func:`paper_repro.model.setup.desktop`) and a
+    ``reference_azimuth_deg``, -90: on the -y side, as in :func:`paper_repro.capture.setup.desktop`) and a
     camera at world position ``E`` (the view's ``E``): 1 for the ``rotated90`` view."""
     E = np.asarray(E, np.float64)
     if E.shape != (3,) or not np.all(np.isfinite(E)):

@@ -23,9 +23,10 @@ from scipy import ndimage
 from .. import model
 from ..capture.readers import measurements, sample_points, setup_of
 from ..fit import FitConfig, lm
-from ..model import patterns, specular
+from ..capture import patterns
+from ..model import specular
 from ..model.emission import MonitorEmission
-from ..model.setup import Setup
+from ..capture.setup import Setup
 
 AXES = {"x": (1, 0), "y": (0, 1)}
 """Frequency axes of the slices: ``"x"`` is the horizontal axis :math:`\\omega = (k, 0)` of Fig. 2."""
@@ -88,7 +89,7 @@ def noise_floor(ds, res=None, frequency: int = 40, glossy_sigma: float = 0.1) ->
 
 
 DIRECTIONS = dict(zip(("x", "y", "diagonal", "antidiagonal"), patterns.DIRECTIONS))
-"""The capture's four frequency directions by name (Sec. 8, :data:`paper_repro.model.patterns.DIRECTIONS`),
+"""The capture's four frequency directions by name (Sec. 8, :data:`paper_repro.capture.patterns.DIRECTIONS`),
 ``{"x": (1, 0), "y": (0, 1), "diagonal": (1, 1), "antidiagonal": (1, -1)}``:
 along direction :math:`d` the frequencies are :math:`\\omega = k d`, :math:`k = 0, 1, 2, \\dots`
 (on the diagonals :math:`|\\omega| = \\sqrt 2 k`)."""

@@ -1,7 +1,7 @@
 r"""Small helpers of the method notebooks (``notebooks/m01_*.py`` to ``m05_*.py``), which step
 through the paper in reading order. Each helper names the section it illustrates; the method
-itself lives in the modules they call (:mod:`paper_repro.model.setup`, :mod:`~paper_repro.model.emission`,
-:mod:`~paper_repro.calibration`, :mod:`~paper_repro.model.patterns`, :mod:`~paper_repro.model`,
+itself lives in the modules they call (:mod:`paper_repro.capture.setup`, :mod:`~paper_repro.model.emission`,
+:mod:`~paper_repro.calibration`, :mod:`~paper_repro.capture.patterns`, :mod:`~paper_repro.model`,
 :mod:`~paper_repro.model.specular`, :mod:`~paper_repro.fit`, :mod:`~paper_repro.fit.lm`), and these only
 gather what a notebook shows: summaries, the photos of one frequency, one pixel's prediction,
 the maps of one stage of the fit.
@@ -25,7 +25,7 @@ from ..fit import FitConfig, lm, maps, priors
 from ..fit.initial import initial_theta
 from ..model import diffuse, gaussians as G, specular
 from ..model.emission import MonitorEmission
-from ..model.setup import Setup
+from ..capture.setup import Setup
 from .pixel import AXES, Slice
 
 # --- Sec. 4.1: the setup --------------------------------------------------------------------------
@@ -86,7 +86,7 @@ def relative_rms(pred, Z) -> float:
 
 
 def plot_side_view(ax, setups: dict) -> None:
-    """Draw setups (name -> :class:`~paper_repro.model.setup.Setup`) in the world y-z plane, in metres
+    """Draw setups (name -> :class:`~paper_repro.capture.setup.Setup`) in the world y-z plane, in metres
     (Sec. 4.1): each screen's vertical section through its centre, its camera, and the
     perpendicular from the sample centre to the screen plane (length :math:`d`, ending at the foot
     point :math:`x_0`); the sample as a black bar."""

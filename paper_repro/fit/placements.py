@@ -14,7 +14,7 @@ fixed, every capture sees the same pixels from the same direction: the unknowns
 
 each placement k with its own geometry terms (Sec. 6) and data weights, App. E's point priors
 once. :func:`refine` runs Levenberg-Marquardt on it from the one-placement fit
-(:func:`paper_repro.fit.reconstruct` with ``more``); :func:`paper_repro.model.setup.turned_screen`
+(:func:`paper_repro.fit.reconstruct` with ``more``); :func:`paper_repro.capture.setup.turned_screen`
 gives the simulator a second placement. The same monitor shows the patterns in every placement,
 so one emission calibration (App. A) serves them all.
 """

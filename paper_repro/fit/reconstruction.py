@@ -37,7 +37,7 @@ from .initial import initial_theta
 from .restarts import fit_pixels
 from .stages import fit_coupled, maps, pixel_uncertainty, precomputed, stage_plan, upsample_theta
 
-FIT_SOURCES = ("model", "fit", "capture/__init__.py", "capture/store.py", "capture/readers.py", "errors.py", "lazy.py")
+FIT_SOURCES = ("model", "fit", "capture/__init__.py", "capture/store.py", "capture/readers.py", "capture/setup.py", "capture/patterns.py", "errors.py", "lazy.py")
 """The code a fit runs, relative to the ``paper_repro`` package: the model and fit packages whole,
 and the store, readers, errors and lazy exports they use (every module that importing :mod:`paper_repro.fit`
 imports)."""

@@ -1,11 +1,10 @@
 r"""The image formation model (paper Sec. 4-6, App. A-C): what a pixel sees of the screen.
 
-Modules, in the order the paper builds them:
+Modules, in the order the paper builds them (on the capture's geometry and patterns,
+:mod:`paper_repro.capture.setup` and :mod:`paper_repro.capture.patterns`, which the simulator shares):
 
-- :mod:`~paper_repro.model.setup`        screen frame, camera and sample plane (Sec. 4.1, App. A)
-- :mod:`~paper_repro.model.gaussians`    closed-form 2-D Gaussian algebra (Sec. 6)
+- :mod:`~paper_repro.model.gaussians`    closed-form 2-D Gaussian algebra, the window as a Gaussian (Sec. 4.3, 6)
 - :mod:`~paper_repro.model.emission`     the monitor's Gaussian emission and its response (Sec. 4.2)
-- :mod:`~paper_repro.model.patterns`     window, frequency set, phase patterns (Sec. 4.3, 8)
 - :mod:`~paper_repro.model.diffuse`      :math:`1/D^4` as three Gaussians, the affine factor (Sec. 5.1, App. B)
 - :mod:`~paper_repro.model.specular`     the two-lobe half-vector model (Sec. 5.2, App. C)
 - :mod:`~paper_repro.model.fresnel`      Schlick's approximation with :math:`F_0 = 0.06` (Sec. 5.2)

@@ -27,6 +27,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, ArrayLike, Complex, Float
 
 TWO_PI = 2.0 * jnp.pi
@@ -169,3 +170,8 @@ def affine_fourier(
     am = jnp.sum(a * g.m, axis=-1)[..., None]
     aSw = jnp.einsum("...i,...ij,fj->...f", a, g.S, omega)
     return (am - 1j * aSw + jnp.asarray(b)[..., None]) * fourier(g, omega)
+
+
+def window_gaussian(aspect: float) -> Gaussian:
+    r"""The window :math:`w = N_W` as a Gaussian: peak 1, mean 0, :math:`\Sigma_W = \mathrm{diag}(1, 1/a^2)` (Sec. 4.3)."""
+    return Gaussian(np.float64(1.0), np.zeros(2), np.diag([1.0, 1.0 / aspect**2]))

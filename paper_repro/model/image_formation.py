@@ -33,10 +33,11 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Complex, Float
 
-from . import blocks, diffuse, gaussians as G, microfacet, patterns, specular
+from ..capture import patterns
+from . import blocks, diffuse, gaussians as G, microfacet, specular
 from ._checks import require
 from .emission import MonitorEmission, emission_gaussian
-from .setup import Setup
+from ..capture.setup import Setup
 
 UNKNOWNS = ("a_d_r", "a_d_g", "a_d_b", "a_s_r", "a_s_g", "a_s_b", "log_sigma", "log_gamma_minus_1", "n_x", "n_y")
 """Names of the 10 per-pixel unknowns, in the order of the last axis of ``theta`` (Sec. 7)."""
@@ -167,7 +168,7 @@ def geometry_terms(p, x0, d, frame: ScreenFrame, aspect: float, emission_params)
     for points ``p`` (P, 3) with feet ``x0`` (P, 2) and distances ``d`` (P,). ``emission_params``:
     (c_E, s_x, s_y, m_y), traced (one compiled program for every emission; the monitor
     calibration differentiates through it)."""
-    w = jax.tree.map(lambda v: jnp.asarray(v, dtype=d.dtype), patterns.window_gaussian(aspect))
+    w = jax.tree.map(lambda v: jnp.asarray(v, dtype=d.dtype), G.window_gaussian(aspect))
     we = G.product(w, emission_gaussian(emission_params, x0, d))
     dwe = G.product(diffuse.inverse_distance4(x0, d), G.expand(we))  # batch (P, 3)
     # Affine factor for each basis normal e_c: a_c = d/pi T[c, :], b_c = d/pi (t - p)_c  (Eq. 8)
@@ -357,7 +358,7 @@ def primal_terms(x, theta, p, setup: Setup, emission: MonitorEmission | None = N
     lobes, hits = specular.screen_lobes(p, n, omega_o, sigma, gamma, T, t, ns)
     NS = G.evaluate(lobes, x[..., None, :])  # (..., 2)
     if lobe_strength(lobe):  # the microfacet lobe's moments times N_WE (paper_repro.model.microfacet)
-        we_g = G.product(patterns.window_gaussian(setup.aspect), emission.gaussian(x0, d))
+        we_g = G.product(G.window_gaussian(setup.aspect), emission.gaussian(x0, d))
         log_c, m, S = G.log_product(lobes, G.expand(we_g))
         widths = jnp.stack(specular.kurtosis_widths(sigma, gamma), axis=-1)
         log_c2, m2, S2 = microfacet.corrected_product(log_c, m, S, lobes, p, n, omega_o, widths, T, t, ns, 1.0)

@@ -23,9 +23,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import diffuse, gaussians as G, image_formation as model, patterns, specular
+from . import diffuse, gaussians as G, image_formation as model, specular
 from .emission import MonitorEmission
-from .setup import Setup
+from ..capture.setup import Setup
 
 
 def _frame_grid(m, S, omega, radius: float):
@@ -44,7 +44,7 @@ def _envelopes(theta, p, setup: Setup, emission: MonitorEmission):
     two specular); they only place the quadrature nodes."""
     _, _, sigma, gamma, n = model.unpack(theta)
     x0, d = setup.foot(p)
-    we = G.product(patterns.window_gaussian(setup.aspect), emission.gaussian(x0, d))
+    we = G.product(G.window_gaussian(setup.aspect), emission.gaussian(x0, d))
     lobes, _ = specular.screen_lobes(
         jnp.asarray(p), n, jnp.asarray(setup.view_direction(p)), sigma, gamma,
         jnp.asarray(setup.T), jnp.asarray(setup.t), jnp.asarray(setup.screen_normal),

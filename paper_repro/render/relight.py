@@ -91,7 +91,7 @@ import numpy as np
 
 from ..model import fresnel as fresnel_mod, microfacet, specular
 from ..model.emission import MonitorEmission, radiance
-from ..model.setup import Setup, check_points
+from ..capture.setup import Setup, check_points
 from .lights import Disk, Quadrature, ScreenImage, as_light, footprint_stats, light_parts, lobe_light
 
 MAP_NAMES = ("a_d", "a_s", "sigma", "gamma", "normal")

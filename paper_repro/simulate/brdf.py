@@ -328,7 +328,7 @@ def tangent_frame(n, phi=0.0):
 
 def normals_from_height(height, pitch):
     """Unit normals (H, W, 3) of a height field (H, W) sampled every ``pitch`` world units; rows
-    run towards -y (image convention of :class:`paper_repro.model.setup.SampleGrid`)."""
+    run towards -y (image convention of :class:`paper_repro.capture.setup.SampleGrid`)."""
 
     h = np.asarray(height, dtype=np.float64)
     dz_dx = np.gradient(h, pitch, axis=1)

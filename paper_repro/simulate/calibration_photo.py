@@ -48,7 +48,7 @@ import numpy as np
 from scipy import ndimage
 
 from ..calibration.target import CalibrationTarget, PinholeCamera, look_at, plane_points
-from ..model.setup import Setup
+from ..capture.setup import Setup
 from . import render
 from .camera import Camera
 from .display import Display

@@ -30,8 +30,8 @@ from tqdm.auto import tqdm
 
 from ..capture import store
 from ..capture.store import PHOTO_KINDS, SCHEMA_VERSION
-from ..model import patterns
-from ..model.setup import PRESETS, SampleGrid, Setup
+from ..capture import patterns
+from ..capture.setup import PRESETS, SampleGrid, Setup
 from . import brdf, display as displays, render, samples
 from .camera import Camera
 

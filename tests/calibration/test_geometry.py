@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from paper_repro.calibration import geometry as gc, target
-from paper_repro.model.setup import SampleGrid, desktop, laptop
+from paper_repro.capture.setup import SampleGrid, desktop, laptop
 from paper_repro.simulate import calibration_photo as cp
 from paper_repro.simulate.camera import Camera
 from paper_repro.simulate.display import desktop_display, laptop_display
@@ -144,7 +144,7 @@ def test_cli_calibrate_photo_writes_the_import_geometry(photos, tmp_path, capsys
 
     from paper_repro import cli
     from paper_repro.capture.photo_io import write_exr
-    from paper_repro.model.setup import Setup
+    from paper_repro.capture.setup import Setup
 
     true, _, photo = photos["perturbed"]
     exr, out = tmp_path / "calibration.exr", tmp_path / "geometry.yaml"

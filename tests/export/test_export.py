@@ -19,7 +19,7 @@ from paper_repro.capture.photo_io import read_photo, write_exr
 from paper_repro.export import gltf, mitsuba, textures
 from paper_repro.fit import results
 from paper_repro.model.emission import MonitorEmission
-from paper_repro.model.setup import Setup
+from paper_repro.capture.setup import Setup
 from paper_repro.render import psnr
 from paper_repro.simulate.capture import LIGHTS, view_setups
 

@@ -7,9 +7,9 @@ import xarray as xr
 
 from paper_repro import model
 from paper_repro.figures import pixel, pixel_plots
-from paper_repro.model import patterns
+from paper_repro.capture import patterns
 from paper_repro.model.emission import MonitorEmission
-from paper_repro.model.setup import desktop
+from paper_repro.capture.setup import desktop
 
 SETUP, EMISSION = desktop(), MonitorEmission(0.8)
 P = np.array([0.1, -0.05, 0.0])

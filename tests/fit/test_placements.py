@@ -10,12 +10,13 @@ import pytest
 import xarray as xr
 
 from paper_repro import model
+from paper_repro.capture import patterns
 from paper_repro.capture.readers import Measurements
 from paper_repro.errors import UserError
 from paper_repro.fit import FitConfig, lm, placements, uncertainty
 from paper_repro.fit.stages import precomputed
 from paper_repro.model.emission import MonitorEmission
-from paper_repro.model.setup import desktop, turned_screen
+from paper_repro.capture.setup import desktop, turned_screen
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +81,7 @@ def test_refine_stops_each_pixel_once_it_has_converged():
                        rng.uniform(1.2, 1.6, n * n), rng.normal(0, 0.03, (n * n, 2))).astype(np.float32)
     ms = []
     for setup in (desktop(), turned_screen(desktop(), 90.0)):
-        m = Measurements(np.zeros(0), np.zeros(0), points, model.patterns.capture_frequencies(), setup)
+        m = Measurements(np.zeros(0), np.zeros(0), points, patterns.capture_frequencies(), setup)
         Z = np.asarray(model.spectrum(jnp.asarray(theta), precomputed(m, em, FitConfig())))
         Z = (Z + 5e-4 * (rng.normal(size=Z.shape) + 1j * rng.normal(size=Z.shape))).astype(np.complex64)
         ms.append(m._replace(Z=Z.reshape(n, n, *Z.shape[1:]), mask=np.ones(Z.shape, bool).reshape(n, n, *Z.shape[1:])))

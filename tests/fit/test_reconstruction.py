@@ -16,7 +16,7 @@ from paper_repro.capture import readers, store
 from paper_repro.export import textures
 from paper_repro.fit import lm, results
 from paper_repro.model.emission import MonitorEmission
-from paper_repro.model.setup import Setup
+from paper_repro.capture.setup import Setup
 
 SMALL = fit.FitConfig(stages=((8, 12), (16, 3)), high_res=(32, 4))
 """The paper's scheme scaled down to a 32 x 32 capture (coupled 8 and 16, per pixel at 32)."""

@@ -8,7 +8,7 @@ import pytest
 from paper_repro import model
 from paper_repro.fit import lm, uncertainty
 from paper_repro.model.emission import MonitorEmission
-from paper_repro.model.setup import desktop
+from paper_repro.capture.setup import desktop
 
 
 @pytest.fixture(scope="module")

@@ -35,7 +35,7 @@ def test_precompute_in_blocks_equals_one_call():
     import jax.numpy as jnp
 
     from paper_repro.model.emission import MonitorEmission
-    from paper_repro.model.setup import desktop
+    from paper_repro.capture.setup import desktop
 
     setup, emission = desktop(), MonitorEmission(0.7)
     g = np.linspace(-0.5, 0.5, 40)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from paper_repro.model import diffuse, gaussians as G
-from paper_repro.model.setup import desktop
+from paper_repro.capture.setup import desktop
 
 
 def test_appendix_b_constants_are_normalised():

@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 from paper_repro import model as M
-from paper_repro.model import patterns, quadrature
+from paper_repro.capture import patterns
+from paper_repro.model import quadrature
 from paper_repro.model.emission import MonitorEmission
-from paper_repro.model.setup import SampleGrid, desktop, laptop
+from paper_repro.capture.setup import SampleGrid, desktop, laptop
 
 OMEGA = patterns.capture_frequencies()
 
@@ -160,7 +161,7 @@ def test_bad_arguments_raise():
 def test_a_lobe_meeting_the_screen_edge_on_is_finite():
     """A normal tilted away from a turned screen (a second screen placement) sends the mirror ray
     nearly along the screen plane: the spectrum and its Jacobian stay finite."""
-    from paper_repro.model.setup import turned_screen
+    from paper_repro.capture.setup import turned_screen
 
     theta = np.float32([[0.554, 0.610, 0.465, 0.343, 0.352, 0.341, -1.3187, -0.7811, 0.38215, 0.00625]])
     p = SampleGrid(1.2, 256).points()[73, 199][None]

@@ -7,9 +7,10 @@ import pytest
 from scipy.special import erf
 
 from paper_repro import diagnosis as dg, model
-from paper_repro.model import fresnel, gaussians as G, microfacet, patterns
+from paper_repro.capture import patterns
+from paper_repro.model import fresnel, gaussians as G, microfacet
 from paper_repro.model.emission import MonitorEmission
-from paper_repro.model.setup import desktop
+from paper_repro.capture.setup import desktop
 from paper_repro.simulate import brdf
 
 EMISSION = MonitorEmission(0.66, 0.8, 0.65, 0.1)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from paper_repro.model import gaussians as G, specular
-from paper_repro.model.setup import desktop, laptop
+from paper_repro.capture.setup import desktop, laptop
 
 
 @pytest.mark.parametrize("gamma", [1.0, 1.01, 1.5, 3.0])

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from paper_repro import render
-from paper_repro.model import fresnel, setup as S
+from paper_repro.capture import setup as S
+from paper_repro.model import fresnel
 from paper_repro.model.emission import MonitorEmission
 
 ST = S.desktop()

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from paper_repro.model.setup import SampleGrid, desktop
+from paper_repro.capture.setup import SampleGrid, desktop
 from paper_repro.simulate import brdf, capture, display, render, samples
 from paper_repro.simulate.camera import Camera
 

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from paper_repro.capture import store
-from paper_repro.model import patterns
-from paper_repro.model.setup import desktop
+from paper_repro.capture import patterns
+from paper_repro.capture.setup import desktop
 from paper_repro.simulate import brdf, capture, display, render, samples
 from paper_repro.simulate.camera import Camera
 
@@ -20,27 +20,23 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_simulator_does_not_import_the_analytic_model():
-    """The simulator must never call the analytic model (docs/conventions.md): of ``paper_repro.model``
-    it may use the capture geometry and the patterns the screen shows, not the image formation
-    model's Gaussians, lobes (the microfacet lobe included) or spectra."""
-    forbidden = {"image_formation", "diffuse", "specular", "quadrature", "gaussians", "emission", "blocks", "microfacet"}
+    """The simulator must never call the analytic model (docs/conventions.md): it shares only the
+    capture's definition (:mod:`paper_repro.capture.setup`, :mod:`paper_repro.capture.patterns`),
+    and no module of ``paper_repro.model`` is imported or loaded with it."""
     offenders = []
     for f in (ROOT / "paper_repro" / "simulate").rglob("*.py"):
         for node in ast.walk(ast.parse(f.read_text())):
             if isinstance(node, ast.ImportFrom) and node.module is not None and "model" in node.module.split("."):
-                parts = node.module.split(".")
-                used = set(parts[parts.index("model") + 1 :][:1]) or {a.name for a in node.names}
-                offenders += [f"{f.name}: {node.module} {m}" for m in used & forbidden]
+                offenders.append(f"{f.name}: {node.module}")
             elif isinstance(node, (ast.Import, ast.ImportFrom)) and any(
                     a.name in ("model", "paper_repro.model") for a in node.names) and (node.module or "") in ("", "paper_repro"):
                 offenders.append(f"{f.name}: the model package")
     assert offenders == []
     assert len(list((ROOT / "paper_repro" / "simulate").glob("*.py"))) >= 6
     code = ("import sys, paper_repro.simulate.capture, paper_repro.simulate.calibration_photo; "
-            "print(*sorted(m for m in sys.modules if m.startswith('paper_repro.model.')))")
+            "print(*sorted(m for m in sys.modules if m.startswith('paper_repro.model')))")
     loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
-    # nor loaded through a package (Gaussian algebra comes with the patterns' window, not a model term)
-    assert not {f"paper_repro.model.{m}" for m in forbidden - {"gaussians"}} & set(loaded), loaded
+    assert loaded == [], loaded
 
 
 def test_the_simulators_smith_shadowing_is_walters():

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from paper_repro.model import patterns as PT
+from paper_repro.capture import patterns as PT
 
 
 def test_capture_set_is_the_papers():

@@ -25,7 +25,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import gaussians as G
 
 AXIS_FREQUENCIES = (1, 2, 3, 4, 6, 10, 20, 40)
 """Frequencies sampled on each axis and diagonal (Sec. 8)."""
@@ -59,11 +58,6 @@ def check_frequencies(omega) -> np.ndarray:
     if len({tuple(w) for w in omega.tolist()}) != len(omega):
         raise ValueError("frequencies contain duplicates")
     return omega
-
-
-def window_gaussian(aspect: float) -> G.Gaussian:
-    r"""The window :math:`w = N_W` as a Gaussian: peak 1, mean 0, :math:`\Sigma_W = \mathrm{diag}(1, 1/a^2)` (Sec. 4.3)."""
-    return G.Gaussian(np.float64(1.0), np.zeros(2), np.diag([1.0, 1.0 / aspect**2]))
 
 
 def window(x, aspect: float) -> np.ndarray:

@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from paper_repro.model import setup as S, specular
+from paper_repro.capture import setup as S
+from paper_repro.model import specular
 
 
 @pytest.mark.parametrize("preset", [S.desktop, S.laptop])
