@@ -237,7 +237,7 @@ def _geometry(x, p, T, t):
 @partial(jax.jit, static_argnames=("nodes", "radius", "aspect", "emission", "appendix_b"))
 def _diffuse_block(p, x0, d, T, t, omega, nodes, radius, aspect, emission, appendix_b):
     dt = p.dtype
-    we = G.product(jax.tree.map(lambda v: jnp.asarray(v, dt), _window_gaussian(aspect)), emission.gaussian(x0, d))
+    we = G.product(jax.tree.map(lambda v: jnp.asarray(v, dt), G.window_gaussian(aspect)), emission.gaussian(x0, d))
     x, wq, u, L = frame_nodes(we.m, we.S, nodes, radius)
     v, D, _ = _geometry(x, p, T, t)
     if appendix_b:
@@ -247,10 +247,6 @@ def _diffuse_block(p, x0, d, T, t, omega, nodes, radius, aspect, emission, appen
     A = (d[:, None, None] / jnp.pi) * v  # A_c(x) = d/pi e_c.(X - p): (B, N, 3)
     vals = (A * (inv4 * _window_emission(x, x0, d, aspect, emission))[..., None]).transpose(0, 2, 1)  # (B, 3, N)
     return grid_transform(vals, we.m, L, u, wq, omega)
-
-
-def _window_gaussian(aspect):
-    return G.window_gaussian(aspect)
 
 
 def diffuse_gaussians(x0, d):
@@ -287,7 +283,7 @@ a check of the "app_c" model), the exact pull-back of App. C's half-vector Gauss
 def _lobe_block(theta, p, wo, x0, d, T, t, ns, omega, nodes, radius, aspect, emission, lobe):
     _, _, sigma, gamma, n = model.unpack(theta)
     dt = p.dtype
-    we = G.product(jax.tree.map(lambda v: jnp.asarray(v, dt), _window_gaussian(aspect)), emission.gaussian(x0, d))
+    we = G.product(jax.tree.map(lambda v: jnp.asarray(v, dt), G.window_gaussian(aspect)), emission.gaussian(x0, d))
     lobes, hits = specular.screen_lobes(p, n, wo, sigma, gamma, T, t, ns)  # batch (B, 2)
     prod = G.product(lobes, G.expand(we))
     s1, s2 = specular.kurtosis_widths(sigma, gamma)
