@@ -27,6 +27,7 @@ import time
 from pathlib import Path
 
 from . import evaluate
+from .capture.setup import Placement
 from .fit import FitConfig
 from .pipeline import ROOT, SAMPLES, Workspace
 from .simulate.samples import MATERIALS
@@ -38,7 +39,7 @@ bounds for PSNR: the capture view, and every new view)."""
 
 def sample_row(ws: Workspace, name: str, placements=()) -> dict:
     """One sample's metrics (fit, cached in ``ws``), its floors and its fit time; with
-    ``placements`` (azimuths, degrees), of the fit with those screen placements too
+    ``placements`` (:class:`~paper_repro.capture.setup.Placement`), of the fit with those screen placements too
     (:mod:`paper_repro.fit.placements`), whose from-truth floor is then the joint one."""
     metrics = ws.metrics(name, placements)
     truth, emission = ws.capture(name), ws.monitor(ws.screen(name))
@@ -73,13 +74,22 @@ def format_row(name: str, row: dict) -> str:
             f"PSNR {views}{'' if ok['psnr_capture_db'] and ok['psnr_new_views_db'] else '*'} (truth {truth}; from truth {near})")
 
 
+def placement(text: str) -> Placement:
+    """``--placement``'s argument (:meth:`~paper_repro.capture.setup.Placement.parse`)."""
+    try:
+        return Placement.parse(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description="The accuracy table: fit the six samples and the four material samples, "
                                              "and score them against the truth.")
     ap.add_argument("--size", type=int, default=256)
     ap.add_argument("--out", type=Path, default=ROOT / "figures" / "accuracy_256.json")
-    ap.add_argument("--placement", type=float, action="append", default=[], metavar="AZIMUTH",
-                    help="also fit each sample with its screen turned by AZIMUTH degrees (a second screen placement; repeatable)")
+    ap.add_argument("--placement", type=placement, action="append", default=[], metavar="PLACEMENT",
+                    help="also fit each sample with its screen moved: an azimuth in degrees (90), tiltDEG (tilt-25: towards the "
+                         "normal) or screenAZtiltDEG; repeatable, all placements fitted jointly")
     ap.add_argument("names", nargs="*", help="samples (default: the six datasets, then the material samples)")
     args = ap.parse_args(argv)
     ws = Workspace(size=args.size, progress=True)

@@ -177,7 +177,11 @@ def _simulate(args) -> int:
 
     _positive("--size", args.size, 8)
     out = output(args.out, "capture", args.overwrite)
-    setup = turned_screen(PRESETS[make(args.name, 8).setup](), args.screen_azimuth) if args.screen_azimuth else None
+    moved = args.screen_azimuth or args.screen_tilt
+    try:
+        setup = turned_screen(PRESETS[make(args.name, 8).setup](), args.screen_azimuth, args.screen_tilt) if moved else None
+    except ValueError as e:
+        raise UserError(f"--screen-tilt {args.screen_tilt:g}: {e}") from None
     simulate(args.name, args.size, seed=args.seed, progress=not args.quiet, out=out, overwrite=args.overwrite, setup=setup,
              noise_seed=args.noise_seed)
     print(f"wrote {out}")
@@ -452,7 +456,10 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--size", type=int, default=128, help="pixels per side, >= 8 (default 128)")
     s.add_argument("--seed", type=int, default=0, help="random seed of the sample and the camera noise (default 0)")
     s.add_argument("--screen-azimuth", type=float, default=0.0, metavar="DEG",
-                   help="turn the screen by DEG degrees about the sample's normal, the camera fixed (a second screen placement)")
+                   help="turn the screen by DEG degrees about the sample's normal, the camera fixed (a further screen placement)")
+    s.add_argument("--screen-tilt", type=float, default=0.0, metavar="DEG",
+                   help="tilt the screen DEG degrees further from the sample's normal (negative: towards it), the camera fixed "
+                        "(a further screen placement; with --screen-azimuth, tilted first)")
     s.add_argument("--noise-seed", type=int, default=None, help="seed of the camera noise (default: from --seed; give a second placement another)")
     s.add_argument("--out", required=True, help="output capture store (directory, .zarr)")
     s.add_argument("--overwrite", action="store_true", help=over)

@@ -11,6 +11,8 @@ before nbval.
 A fit may also use other screen placements of the same sample (:mod:`paper_repro.fit.placements`):
 ``ws.result("eco", placements=(90,))`` simulates the capture with the screen turned by 90 degrees
 (:func:`paper_repro.capture.setup.turned_screen`) and fits both; its files carry ``+screen90``.
+A placement is a :class:`~paper_repro.capture.setup.Placement` or its name: ``"tilt-25"`` tilts the
+screen 25 degrees towards the sample's normal.
 
 The workspace comes from the environment: ``PAPER_REPRO_SIZE`` (pixels per side, default 128),
 ``PAPER_REPRO_DATA`` (captures, default ``data/``), ``PAPER_REPRO_RESULTS`` (calibrations, fits,
@@ -35,7 +37,7 @@ from .calibration import calibrate_monitor, load_emission, save_emission
 from .capture.store import open_capture
 from .fit import FitConfig, code_fingerprint, reconstruct
 from .fit.results import open_result
-from .capture.setup import PRESETS, turned_screen
+from .capture.setup import PRESETS, Placement
 from .simulate import samples
 from .simulate.camera import Camera
 from .simulate.capture import simulate
@@ -55,8 +57,8 @@ FRESNEL_MODES = {"fresnel": True, "capture_fresnel": "capture"}
 
 
 PLACEMENT_NOISE_SEED = 7_000_001
-"""Camera noise seed of a simulated second screen placement (plus the azimuth in degrees): its
-noise is independent of the first capture's."""
+"""Camera noise seed of a simulated further screen placement (plus its azimuth and 1000 times its
+tilt, in degrees): its noise is independent of the first capture's."""
 
 
 def _mtime(path: Path) -> float:
@@ -89,13 +91,14 @@ class Workspace:
     def monitor_path(self, screen: str) -> Path:
         return self.results / f"monitor_{screen}_{self.size}.json"
 
-    def placement_path(self, name: str, azimuth: float) -> Path:
-        return self.data / f"{name}_{self.size}_screen{azimuth:g}.zarr"
+    def placement_path(self, name: str, placement) -> Path:
+        return self.data / f"{name}_{self.size}_{Placement.parse(placement).name}.zarr"
 
     @staticmethod
     def key(name: str, placements=()) -> str:
-        """``name``, with ``+screenA`` for each other screen placement A (degrees) of the fit."""
-        return name + "".join(f"+screen{a:g}" for a in placements)
+        """``name``, with ``+NAME`` for each other screen placement of the fit (its
+        :attr:`~paper_repro.capture.setup.Placement.name`: ``+screen90``, ``+tilt-25``)."""
+        return name + "".join(f"+{Placement.parse(p).name}" for p in placements)
 
     def result_path(self, name: str, placements=()) -> Path:
         return self.results / f"{self.key(name, placements)}_{self.size}.zarr"
@@ -126,21 +129,22 @@ class Workspace:
         simulate(name, self.size, progress=self.progress, out=path, overwrite=True)
         return open_capture(path)
 
-    def placement(self, name: str, azimuth: float):
-        """The capture of sample ``name`` with its screen turned by ``azimuth`` degrees about the
-        sample's normal, the camera fixed (:func:`paper_repro.capture.setup.turned_screen`), simulated
-        when missing or made with another camera."""
+    def placement(self, name: str, placement):
+        """The capture of sample ``name`` with its screen moved as ``placement`` says (a
+        :class:`~paper_repro.capture.setup.Placement` or its name; a number: an azimuth in degrees),
+        the camera fixed (:func:`paper_repro.capture.setup.turned_screen`), simulated when missing
+        or made with another camera."""
 
-        path = self.placement_path(name, azimuth)
+        placement = Placement.parse(placement)
+        path = self.placement_path(name, placement)
         if path.exists():
             ds = open_capture(path)
             if ds.attrs.get("camera") == self._camera():
                 return ds
-        self._say(f"simulating {name} at {self.size}x{self.size}, screen turned by {azimuth:g} degrees -> {path}")
+        self._say(f"simulating {name} at {self.size}x{self.size}, screen placement {placement.name} -> {path}")
         path.parent.mkdir(parents=True, exist_ok=True)
-        setup = turned_screen(PRESETS[self.screen(name)](), azimuth)
-        simulate(name, self.size, progress=self.progress, out=path, overwrite=True, setup=setup,
-                 noise_seed=PLACEMENT_NOISE_SEED + int(round(azimuth)))
+        simulate(name, self.size, progress=self.progress, out=path, overwrite=True, setup=placement.setup(PRESETS[self.screen(name)]()),
+                 noise_seed=PLACEMENT_NOISE_SEED + int(round(placement.azimuth)) + 1000 * int(round(placement.tilt)))
         return open_capture(path)
 
     def _camera(self) -> dict:
@@ -170,7 +174,7 @@ class Workspace:
     def result(self, name: str, placements=()):
         """The fitted maps of sample ``name`` (Sec. 7), refitted when the capture, the
         calibration, the fit's settings or its code (:func:`paper_repro.fit.code_fingerprint`)
-        changed; with ``placements`` (azimuths in degrees) fitted with those screen placements too."""
+        changed; with ``placements`` (:meth:`placement`'s) fitted with those screen placements too."""
 
         ds = self.capture(name)
         more = [self.placement(name, a) for a in placements]

@@ -468,17 +468,22 @@ def test_a_store_missing_an_attribute_is_a_message_and_bugs_keep_their_traceback
 
 
 def test_a_second_screen_placement_is_simulated_fitted_and_checked(work, tmp_path, capsys):
-    """``simulate --screen-azimuth`` and ``fit --placement``: the joint fit records the placement
-    and keeps its uncertainty maps; a capture with the screen in the same place, or another
-    camera's, is refused with one line."""
-    second = tmp_path / "cap_screen90.zarr"
+    """``simulate --screen-azimuth`` / ``--screen-tilt`` and ``fit --placement``: the joint fit
+    records the placements and keeps its uncertainty maps; a tilt below the sample plane, a capture
+    with the screen in the same place, or another camera's, is refused with one line."""
+    second, third = tmp_path / "cap_screen90.zarr", tmp_path / "cap_tilt-25.zarr"
     assert run(capsys, "simulate", "pynchon", "--size", N, "--screen-azimuth", 90, "--noise-seed", 5, "--out", second, "--quiet")[0] == 0
+    assert run(capsys, "simulate", "pynchon", "--size", N, "--screen-tilt", -25, "--noise-seed", 6, "--out", third, "--quiet")[0] == 0
     assert store.open_capture(second).attrs["setup"]["name"] == "desktop+screen90"
+    assert store.open_capture(third).attrs["setup"]["name"] == "desktop+tilt-25"
+    refused(capsys, "simulate", "pynchon", "--size", N, "--screen-tilt", 40, "--out", tmp_path / "low.zarr", "--quiet",
+            match="below the sample plane")
     out = tmp_path / "joint.zarr"
-    rc, text, _ = run(capsys, "fit", work / "cap.zarr", "--placement", second, "--monitor", work / "monitor.json", "--out", out, *FIT)
+    rc, text, _ = run(capsys, "fit", work / "cap.zarr", "--placement", second, "--placement", third, "--monitor", work / "monitor.json",
+                      "--out", out, *FIT)
     assert rc == 0, text
     res = results.open_result(out)
-    assert [p["name"] for p in res.attrs["placements"]] == ["desktop+screen90"] and "placements" in res.attrs["timings_s"]
+    assert [p["name"] for p in res.attrs["placements"]] == ["desktop+screen90", "desktop+tilt-25"] and "placements" in res.attrs["timings_s"]
     assert np.isfinite(res.a_d_std.values).all()
     refused(capsys, "fit", work / "cap.zarr", "--placement", work / "mix.zarr", "--monitor", work / "monitor.json", "--out", tmp_path / "r.zarr",
             *FIT, match="the screen where the capture has it")

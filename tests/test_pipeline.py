@@ -23,6 +23,14 @@ def test_workspace_from_env(monkeypatch, tmp_path):
             Workspace.from_env()
 
 
+def test_placements_name_their_files(tmp_path):
+    """A fit with other screen placements carries each one's name (a number: an azimuth)."""
+    ws = Workspace(16, tmp_path / "d", tmp_path / "r")
+    assert ws.key("mix", (90, "tilt-25")) == "mix+screen90+tilt-25"
+    assert ws.placement_path("mix", "tilt-25") == tmp_path / "d" / "mix_16_tilt-25.zarr"
+    assert ws.result_path("mix", (90.0,)) == tmp_path / "r" / "mix+screen90_16.zarr"
+
+
 def test_screens_of_the_samples():
     ws = Workspace()
     assert ws.screen("bluebook") == "laptop" and ws.screen("mix") == "desktop"

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -159,19 +160,83 @@ def laptop() -> Setup:
 PRESETS = {"desktop": desktop, "laptop": laptop}
 
 
-def turned_screen(setup: Setup, azimuth_deg: float) -> Setup:
-    r"""``setup`` with the screen turned by ``azimuth_deg`` about the sample's normal (the world z
-    axis through the sample centre), the camera left in place: a second screen placement for the
-    same camera and sample (this project's capture extension, :mod:`paper_repro.fit.placements`).
-    With :math:`R` the rotation about z, :math:`T' = R T` and :math:`t' = R t`.
+def turned_screen(setup: Setup, azimuth_deg: float, tilt_deg: float = 0.0) -> Setup:
+    r"""``setup`` with the screen moved about the sample centre, the camera left in place: a further
+    screen placement for the same camera and sample (this project's capture extension,
+    :mod:`paper_repro.fit.placements`). The screen is first tilted by ``tilt_deg`` further from
+    the sample's normal (negative: towards it), about the horizontal axis
+    :math:`a = \hat z \times t / |\hat z \times t|`, then turned by ``azimuth_deg`` about the normal
+    (the world z axis through the sample centre). Both are rotations :math:`R` about axes through
+    the sample centre, :math:`T' = R T`, :math:`t' = R t`, so the screen still faces the sample
+    centre. A tilt that takes any of the screen's corners to or below the sample plane is refused.
 
     >>> turned = turned_screen(desktop(), 90.0)
     >>> bool(np.allclose(turned.E, desktop().E)), np.round(turned.screen_normal, 3).tolist()
     (True, [0.707, -0.0, -0.707])
+    >>> raised = turned_screen(desktop(), 0.0, -25.0)  # the screen 20 degrees from the normal
+    >>> round(math.degrees(math.acos(raised.t[2] / np.linalg.norm(raised.t))), 6)
+    20.0
     """
-    a = math.radians(azimuth_deg)
-    R = np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
-    return dataclasses.replace(setup, T=R @ setup.T, t=R @ setup.t, name=f"{setup.name}+screen{azimuth_deg:g}")
+    R = _rotation(np.array([0.0, 0.0, 1.0]), math.radians(azimuth_deg))
+    if tilt_deg:
+        axis = np.cross([0.0, 0.0, 1.0], setup.t)
+        if np.linalg.norm(axis) < 1e-9 * np.linalg.norm(setup.t):
+            raise ValueError("the screen faces the sample along its normal: a tilt has no axis (turn the screen instead)")
+        R = R @ _rotation(axis / np.linalg.norm(axis), math.radians(tilt_deg))
+    moved = dataclasses.replace(setup, T=R @ setup.T, t=R @ setup.t, name=f"{setup.name}+{Placement(azimuth_deg, tilt_deg).name}")
+    w, h = moved.half_extent
+    corners = moved.to_world(np.array([[-w, -h], [w, -h], [-w, h], [w, h]]))
+    if np.any(corners[:, 2] <= 0):
+        raise ValueError(f"a tilt of {tilt_deg:g} degrees takes the screen below the sample plane: tilt it less")
+    return moved
+
+
+def _rotation(axis, angle: float) -> np.ndarray:
+    """The rotation by ``angle`` (radians) about the unit vector ``axis`` (Rodrigues' formula)."""
+    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * K @ K
+
+
+@dataclass(frozen=True)
+class Placement:
+    """A further screen placement, as :func:`turned_screen` moves the screen: ``azimuth`` degrees
+    about the sample's normal, ``tilt`` degrees further from it (negative: towards it).
+
+    Its :attr:`name` names the files of a capture and of a fit with it (``screen90``,
+    ``tilt-25``, ``screen90tilt-25``); :meth:`parse` reads a name back, or a bare number as an
+    azimuth.
+
+    >>> Placement.parse("90").name, Placement.parse("tilt-25"), Placement.parse("screen90tilt25").name
+    ('screen90', Placement(azimuth=0.0, tilt=-25.0), 'screen90tilt25')
+    """
+
+    azimuth: float = 0.0
+    tilt: float = 0.0
+
+    def __post_init__(self):
+        if not (math.isfinite(self.azimuth) and math.isfinite(self.tilt)):
+            raise ValueError(f"a placement's azimuth and tilt must be finite, got {self.azimuth}, {self.tilt}")
+
+    @property
+    def name(self) -> str:
+        turn = f"screen{self.azimuth:g}" if self.azimuth or not self.tilt else ""
+        return turn + (f"tilt{self.tilt:g}" if self.tilt else "")
+
+    def setup(self, base: Setup) -> Setup:
+        """``base`` with its screen moved (:func:`turned_screen`)."""
+        return turned_screen(base, self.azimuth, self.tilt)
+
+    @classmethod
+    def parse(cls, text) -> "Placement":
+        """A placement from its :attr:`name`, a number (an azimuth) or a Placement."""
+        if isinstance(text, Placement):
+            return text
+        num = r"([-+]?\d+(?:\.\d*)?)"
+        m = re.fullmatch(f"{num}|(?:screen{num})?(?:tilt{num})?", str(text).strip())
+        if m is None or not any(m.groups()):
+            raise ValueError(f"unknown screen placement {text!r}: give an azimuth in degrees (90), tiltDEG (tilt-25) or screenAZtiltDEG")
+        azimuth, turn, tilt = m.groups()
+        return cls(float(azimuth or turn or 0.0), float(tilt or 0.0))
 
 
 @dataclass(frozen=True)

@@ -74,3 +74,25 @@ def test_sample_grid():
     np.testing.assert_allclose(pts[0, 0], [-0.375, 0.375, 0.0])
     np.testing.assert_allclose(pts[-1, -1], [0.375, -0.375, 0.0])
     assert g.pixel_pitch == 0.25
+
+
+def test_a_placement_moves_the_screen_about_the_sample_centre_only():
+    """``turned_screen``: the tilt changes the screen's angle from the normal, the azimuth turns it
+    about the normal; the screen still faces the sample centre, the camera stays, and a tilt that
+    takes the screen below the sample plane is refused. Placement names read back as themselves."""
+    base = S.desktop()
+    moved = S.turned_screen(base, 30.0, -25.0)
+    np.testing.assert_array_equal(moved.E, base.E)
+    np.testing.assert_allclose(moved.T.T @ moved.T, np.eye(2), atol=1e-12)
+    np.testing.assert_allclose(moved.screen_normal, -moved.t / np.linalg.norm(moved.t), atol=1e-12)
+    assert np.linalg.norm(moved.t) == pytest.approx(np.linalg.norm(base.t))
+    assert math.degrees(math.acos(moved.t[2] / np.linalg.norm(moved.t))) == pytest.approx(20.0)
+    assert math.degrees(math.atan2(moved.t[1], moved.t[0])) == pytest.approx(90.0 + 30.0)
+    assert moved.name == "desktop+screen30tilt-25"
+    with pytest.raises(ValueError, match="below the sample plane"):
+        S.turned_screen(base, 0.0, 25.0)
+    for p in (S.Placement(90.0), S.Placement(0.0, -25.0), S.Placement(-45.5, 20.0)):
+        assert S.Placement.parse(p.name) == p
+    assert S.Placement.parse("90") == S.Placement.parse(90.0) == S.Placement(90.0)
+    with pytest.raises(ValueError, match="unknown screen placement"):
+        S.Placement.parse("tilt")
