@@ -1,8 +1,8 @@
 # %% [markdown]
-# # The paper's method, this project's default, and a second screen placement
+# # The paper's method, this project's default, and further screen placements
 #
 # Not a paper figure. The same capture of ECO (paper over a glossy base with a very wide lobe)
-# fitted three ways:
+# fitted four ways:
 #
 # - **the paper's method** (`FitConfig.paper()`: App. C's lobe, App. E's priors, no restarts
 #   beyond the basic one);
@@ -10,15 +10,18 @@
 #   App. C's linearised lobe, and the restarts of `paper_repro.fit.restarts`);
 # - **the default with a second screen placement**: the screen turned by 90 degrees about the
 #   sample, the camera fixed, both captures fitted jointly (`paper_repro.fit.placements`; a
-#   capture extension beyond the paper).
+#   capture extension beyond the paper);
+# - **the default with the screen tilted twice**: two more captures with the screen tilted 25
+#   degrees towards the sample's normal and 20 degrees away from it, all three fitted jointly.
 #
 # ## What you will learn
 # - why a wide, weak lobe and the diffuse term trade against each other when the screen stands
 #   in one place, and how that shows at a view the capture never saw;
 # - what the microfacet lobe changes (the renderer's floor at grazing views) and what it cannot
 #   (the albedos along the trade);
-# - what a second screen placement buys: each pixel sees another part of its lobe against the
-#   same diffuse term.
+# - what further screen placements buy: each pixel sees another part of its lobe against the
+#   same diffuse term, and a tilted screen shows the lobes of normals whose mirror direction
+#   misses the screen in its first place.
 #
 # Each fit is drawn by the renderer of its own lobe (`fit.results.render_lobe`).
 
@@ -31,11 +34,12 @@ from paper_repro.fit import FitConfig, reconstruct
 from paper_repro.pipeline import Workspace
 
 ws = Workspace.from_env()
-name, azimuth = "eco", 90.0
+name = "eco"
 truth, emission = ws.capture(name), ws.monitor(ws.screen(name))
 fits = {"paper's method": reconstruct(truth, emission, FitConfig.paper(), progress=False),
         "default": ws.result(name),
-        "default, two placements": ws.result(name, placements=(azimuth,))}
+        "default, two placements": ws.result(name, placements=(90,)),
+        "default, screen tilted": ws.result(name, placements=("tilt-25", "tilt20"))}
 
 # %% [markdown]
 # ## The maps against the truth

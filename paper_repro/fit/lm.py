@@ -311,12 +311,15 @@ class Moments(NamedTuple):
     zz: jnp.ndarray
 
     @classmethod
-    def of(cls, data: Data) -> "Moments":
+    def of(cls, data: Data | tuple) -> "Moments | tuple":
+        """The moments of one capture's data, or a tuple of them for several (:func:`captures`)."""
+        if not isinstance(data, Data):
+            return tuple(cls.of(d) for d in data)
         M = jnp.concatenate([data.w, data.w * data.Z.real, data.w * data.Z.imag], -1)
         return cls(M, jnp.sum(data.w * (data.Z.real**2 + data.Z.imag**2), axis=(1, 2)))
 
 
-def best_albedos(q: Float[Array, "P 4"], data: Data, pre: model.Precomputed, pri: Priors, moments: Moments | None = None):
+def best_albedos(q: Float[Array, "P 4"], data: Data | tuple, pre: model.Precomputed | tuple, pri: Priors, moments: Moments | tuple | None = None):
     r"""For fixed non-linear unknowns ``q`` (P, 4) the model is linear in the albedos: the best
     non-negative (a_d, a_s) per channel under the data and point priors, and the cost.
     Returns theta (P, 10) and its per-pixel cost (P,).
@@ -329,13 +332,17 @@ def best_albedos(q: Float[Array, "P 4"], data: Data, pre: model.Precomputed, pri
     many candidates); the cost follows from the same products,
     :math:`\sum_c a_d^2\langle D,D\rangle + 2 a_d a_s\langle D,S\rangle + a_s^2\langle S,S\rangle
     - 2 a_d\langle D,Z\rangle - 2 a_s\langle S,Z\rangle + \langle Z,Z\rangle`, without a
-    second evaluation of the spectra."""
-    mom = Moments.of(data) if moments is None else moments
-    D, S = model.geometric_spectra(q, pre.pixels, pre.frame)  # (P, F)
-    V = jnp.stack([D.real**2 + D.imag**2, D.real * S.real + D.imag * S.imag, S.real**2 + S.imag**2, D.real, D.imag, S.real, S.imag], -2)
-    R = jnp.einsum("pkf,pfj->pkj", V, mom.M)  # (P, 7, 9)
-    dd, ds, ss = R[:, 0, 0:3], R[:, 1, 0:3], R[:, 2, 0:3]
-    dz, sz = R[:, 3, 3:6] + R[:, 4, 6:9], R[:, 5, 3:6] + R[:, 6, 6:9]
+    second evaluation of the spectra. Over several captures of the same pixels (tuples,
+    :func:`captures`; :mod:`paper_repro.fit.placements`) the inner products of the captures add."""
+    datas, pres = captures(data, pre)
+    moms = Moments.of(datas) if moments is None else ((moments,) if isinstance(moments, Moments) else tuple(moments))
+    dd = ds = ss = dz = sz = zz = 0.0
+    for p, mom in zip(pres, moms):
+        D, S = model.geometric_spectra(q, p.pixels, p.frame)  # (P, F)
+        V = jnp.stack([D.real**2 + D.imag**2, D.real * S.real + D.imag * S.imag, S.real**2 + S.imag**2, D.real, D.imag, S.real, S.imag], -2)
+        R = jnp.einsum("pkf,pfj->pkj", V, mom.M)  # (P, 7, 9)
+        dd, ds, ss = dd + R[:, 0, 0:3], ds + R[:, 1, 0:3], ss + R[:, 2, 0:3]
+        dz, sz, zz = dz + R[:, 3, 3:6] + R[:, 4, 6:9], sz + R[:, 5, 3:6] + R[:, 6, 6:9], zz + mom.zz
     i_d, i_s = pri.inv_var[0], pri.inv_var[3]
     A11, A12, A22 = dd + i_d, ds, ss + i_s
     b1, b2 = dz + pri.mu[0] * i_d, sz + pri.mu[3] * i_s
@@ -346,7 +353,7 @@ def best_albedos(q: Float[Array, "P 4"], data: Data, pre: model.Precomputed, pri
     a_d, a_s = jnp.where(a_s < 0, only_d, jnp.where(a_d < 0, 0.0, a_d)), jnp.where(a_s < 0, 0.0, jnp.where(a_d < 0, only_s, a_s))
     theta = project(jnp.concatenate([a_d, a_s, q], -1))
     a_d, a_s = theta[:, model.A_D], theta[:, model.A_S]
-    data_cost = jnp.sum(a_d**2 * dd + 2 * a_d * a_s * ds + a_s**2 * ss - 2 * (a_d * dz + a_s * sz), -1) + mom.zz
+    data_cost = jnp.sum(a_d**2 * dd + 2 * a_d * a_s * ds + a_s**2 * ss - 2 * (a_d * dz + a_s * sz), -1) + zz
     return theta, data_cost + prior_cost(theta, pri)
 
 
@@ -358,14 +365,18 @@ def lowest(cands: Float[Array, "C P 10"], costs: Float[Array, "C P"]):
     return cands[pick, cols], costs[pick, cols]
 
 
-def _at_frequencies(data: Data, pre: model.Precomputed, keep) -> tuple[Data, model.Precomputed]:
-    """The problem restricted to the frequencies ``keep`` (indices; gathered by numpy)."""
+def _at_frequencies(data: Data, pre: model.Precomputed, max_frequency: float) -> tuple[Data, model.Precomputed]:
+    r"""The problem restricted to the frequencies with :math:`|\omega|_\infty \le` ``max_frequency``
+    (gathered by numpy); unchanged when that is all of them."""
+    keep = np.flatnonzero(np.max(np.abs(np.asarray(pre.frame.omega)), -1) <= max_frequency)
+    if len(keep) == pre.frame.omega.shape[0]:
+        return data, pre
     take = lambda v, axis: jnp.asarray(np.take(np.asarray(v), keep, axis=axis))
     pixels = pre.pixels._replace(K=take(pre.pixels.K, 2))
     return Data(take(data.Z, 1), take(data.w, 1)), pre._replace(pixels=pixels, frame=pre.frame._replace(omega=take(pre.frame.omega, 0)))
 
 
-def search_normals(theta: Float[Array, "P 10"], data: Data, pre: model.Precomputed, pri: Priors, centre=None, radius: float = 0.25, steps: int = 11,
+def search_normals(theta: Float[Array, "P 10"], data: Data | tuple, pre: model.Precomputed | tuple, pri: Priors, centre=None, radius: float = 0.25, steps: int = 11,
                    sigma: float = 0.06, max_frequency: float = 6.0):
     r"""Grid search of the tangent normal (``steps`` x ``steps`` offsets within +-``radius`` of
     ``centre`` (P, 2), by default theta's) for a *wide* lobe (``sigma``) against the low
@@ -374,10 +385,12 @@ def search_normals(theta: Float[Array, "P 10"], data: Data, pre: model.Precomput
     (:func:`best_albedos`).
     Returns theta with the best normal and ``log sigma`` reset to the wide value, to be refined by
     :func:`lm_pixels` on all frequencies. Used where the LM ends far from the data: a narrow lobe
-    seen off its initial position gives the local steps nothing to follow."""
-    keep = np.flatnonzero(np.max(np.abs(np.asarray(pre.frame.omega)), -1) <= max_frequency)
-    if len(keep) < pre.frame.omega.shape[0]:
-        data, pre = _at_frequencies(data, pre, keep)
+    seen off its initial position gives the local steps nothing to follow. Over several captures
+    (tuples, :func:`captures`) the candidates' costs are the joint ones."""
+    if isinstance(data, Data):
+        data, pre = _at_frequencies(data, pre, max_frequency)
+    else:
+        data, pre = (tuple(x) for x in zip(*(_at_frequencies(d, p, max_frequency) for d, p in zip(*captures(data, pre)))))
     return _search_normals(theta, data, pre, pri, centre, radius, steps, sigma)
 
 
@@ -399,13 +412,17 @@ def _search_normals(theta, low_data: Data, pre: model.Precomputed, pri: Priors, 
 
 
 @jax.jit
-def data_fraction(theta: Float[Array, "P 10"], data: Data, pre: model.Precomputed) -> Float[Array, " P"]:
-    """Fraction of each pixel's weighted data energy the fit leaves unexplained (P,)."""
-    r = model.spectrum(theta, pre, check=False) - data.Z
-    return jnp.sum(data.w * jnp.abs(r) ** 2, axis=(1, 2)) / jnp.maximum(jnp.sum(data.w * jnp.abs(data.Z) ** 2, axis=(1, 2)), 1e-30)
+def data_fraction(theta: Float[Array, "P 10"], data: Data | tuple, pre: model.Precomputed | tuple) -> Float[Array, " P"]:
+    """Fraction of each pixel's weighted data energy the fit leaves unexplained (P,); over several
+    captures (tuples, :func:`captures`), of their data together."""
+    left = energy = 0.0
+    for d, p in zip(*captures(data, pre)):
+        left = left + jnp.sum(d.w * jnp.abs(model.spectrum(theta, p, check=False) - d.Z) ** 2, axis=(1, 2))
+        energy = energy + jnp.sum(d.w * jnp.abs(d.Z) ** 2, axis=(1, 2))
+    return left / jnp.maximum(energy, 1e-30)
 
 
-def refine_normals(theta: Float[Array, "P 10"], data: Data, pre: model.Precomputed, pri: Priors,
+def refine_normals(theta: Float[Array, "P 10"], data: Data | tuple, pre: model.Precomputed | tuple, pri: Priors,
                    levels=((0.05, 0.015, 20.0, 7), (0.01, 0.004, 1e9, 7))):
     """Coarse-to-fine continuation of :func:`search_normals` for near-mirror lobes: for each
     ``(radius, sigma, max_frequency, steps)`` of ``levels``, a grid search of steps x steps
@@ -420,7 +437,7 @@ def refine_normals(theta: Float[Array, "P 10"], data: Data, pre: model.Precomput
 
 
 @jax.jit
-def search_lobe(theta: Float[Array, "P 10"], data: Data, pre: model.Precomputed, pri: Priors, sigma_factors=(0.25, 0.5, 1.0, 2.0, 4.0),
+def search_lobe(theta: Float[Array, "P 10"], data: Data | tuple, pre: model.Precomputed | tuple, pri: Priors, sigma_factors=(0.25, 0.5, 1.0, 2.0, 4.0),
                 log_gamma_m1=(-3.0, -1.0, 0.4, 1.0)):
     r"""Grid search of the lobe's shape: :math:`\sigma` scaled by each of ``sigma_factors`` times
     each kurtosis :math:`\log(\gamma - 1)` of ``log_gamma_m1``, the normal kept and the albedos
@@ -440,7 +457,7 @@ def search_lobe(theta: Float[Array, "P 10"], data: Data, pre: model.Precomputed,
 
 
 @jax.jit
-def search_candidates(theta: Float[Array, "P 10"], q: Float[Array, "C P 4"], data: Data, pre: model.Precomputed, pri: Priors):
+def search_candidates(theta: Float[Array, "P 10"], q: Float[Array, "C P 4"], data: Data | tuple, pre: model.Precomputed | tuple, pri: Priors):
     """Search over given candidates: per pixel the lowest-cost of ``theta`` (P, 10) and the
     candidates' non-linear unknowns ``q`` (C, P, 4) = (log sigma, log(gamma - 1), n_x, n_y), each
     with its albedos solved exactly (:func:`best_albedos`); ``theta`` itself on ties. The

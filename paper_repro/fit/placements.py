@@ -14,9 +14,13 @@ fixed, every capture sees the same pixels from the same direction: the unknowns
 
 each placement k with its own geometry terms (Sec. 6) and data weights, App. E's point priors
 once. :func:`refine` runs Levenberg-Marquardt on it from the one-placement fit
-(:func:`paper_repro.fit.reconstruct` with ``more``); :func:`paper_repro.capture.setup.turned_screen`
-gives the simulator a second placement. The same monitor shows the patterns in every placement,
-so one emission calibration (App. A) serves them all.
+(:func:`paper_repro.fit.reconstruct` with ``more``), then the per-pixel stage's restarts where
+the joint fit leaves data unexplained. A screen tilted towards or away from the sample's normal
+also shows the lobes of normals whose mirror direction misses the screen in its first place
+(steep near-mirror facets), which no fit of that one capture can see.
+:func:`paper_repro.capture.setup.turned_screen` gives the simulator further placements, turned
+about the normal or tilted. The same monitor shows the patterns in every placement, so one
+emission calibration (App. A) serves them all.
 """
 
 from __future__ import annotations
@@ -27,11 +31,9 @@ from jaxtyping import Float
 
 from ..capture.readers import Measurements, setup_of
 from ..errors import UserError
-from ..model import blocks
 from ..model.emission import MonitorEmission
-from . import lm
 from .config import FitConfig
-from .stages import precomputed, stage_data
+from .restarts import PixelFits
 
 CAMERA_TOLERANCE = 0.01
 """How far apart (relative to the camera's distance) two placements' calibrated camera positions
@@ -68,45 +70,40 @@ def refine(ms: list[Measurements], theta: Float[np.ndarray, "P 10"], iterations:
            rows: int) -> Float[np.ndarray, "P 10"]:
     """Up to ``iterations`` Levenberg-Marquardt steps per pixel on the joint objective of the
     captures ``ms`` (the same N x N pixels, one per screen placement; module doc) from ``theta``
-    (N*N, 10), in bands of ``rows`` rows and blocks of :data:`paper_repro.model.blocks.BLOCK` pixels.
+    (N*N, 10), in bands of ``rows`` rows and blocks of :data:`paper_repro.model.blocks.BLOCK` pixels;
+    then the per-pixel stage's restarts on the joint objective.
 
     The steps run in rounds of :data:`ROUND`; a pixel whose cost fell by less than
     ``cfg.placement_tolerance`` of itself over a round has converged and takes no more (most of a
-    capture converges well before the slowest pixels of a wide-lobe valley)."""
+    capture converges well before the slowest pixels of a wide-lobe valley). Unless
+    ``cfg.refit_fraction`` is None, the pixels then leaving more than ``refit_fraction`` of their
+    data unexplained, or costing more than ``refit_cost`` times the median pixel, restart from the
+    normal searches and the lobe search (:meth:`~paper_repro.fit.restarts.PixelFits.restarts`),
+    and with ``neighbour_restarts`` those still flagged from their neighbours' joint fits, each
+    followed by :data:`ROUND` LM steps and kept only where it lowers the joint cost: a lobe that
+    only another placement shows (a near-mirror pixel whose mirror direction misses the screen
+    in its first place) is far from the one-placement fit, and the local steps find no way there."""
     N = ms[0].Z.shape[0]
     theta = np.asarray(theta, np.float32).reshape(N, N, -1)
     out = np.empty_like(theta)
-    pri = lm.Priors.of(cfg.point_priors)
+    limit = np.inf if cfg.refit_cost is None else cfg.refit_cost
     for y0 in range(0, N, rows):
         ys = slice(y0, min(y0 + rows, N))
         parts = [Measurements(m.Z[ys], m.mask[ys], m.points[ys], m.frequencies, m.setup) for m in ms]
-        pres = [precomputed(part, emission, cfg) for part in parts]
-        datas = [stage_data(part, pre, cfg) for part, pre in zip(parts, pres)]
-        band = theta[ys].reshape(-1, theta.shape[-1]).copy()
-        cost = np.full(len(band), np.inf, np.float32)
-        active = np.arange(len(band))
+        s = PixelFits(parts, theta[ys].reshape(-1, theta.shape[-1]), ROUND, emission, cfg)
+        active = np.arange(len(s.start))
         for done in range(0, iterations, ROUND):
-            steps = min(ROUND, iterations - done)
-            band[active], new = _lm_blocks(band[active], active, datas, pres, pri, steps)
-            going = cost[active] - new > cfg.placement_tolerance * new
-            cost[active] = new
-            active = active[going]
+            s.iterations = min(ROUND, iterations - done)
+            before = s.cost[active].copy()
+            s.run(active, s.lm_steps)
+            active = active[before - s.cost[active] > cfg.placement_tolerance * s.cost[active]]
             if not len(active):
                 break
-        out[ys] = band.reshape(ys.stop - ys.start, N, -1)
+        if cfg.refit_fraction is not None:
+            s.iterations = ROUND
+            flagged = lambda: np.flatnonzero((s.frac > cfg.refit_fraction) | (s.cost > limit * np.median(s.cost)))
+            s.run(flagged(), s.restarts)
+            if cfg.neighbour_restarts:
+                s.run(flagged(), s.neighbour_restart)
+        out[ys] = s.th.reshape(ys.stop - ys.start, N, -1)
     return out.reshape(N * N, -1)
-
-
-def _lm_blocks(th, pixels, datas, pres, pri, iterations):
-    """:func:`paper_repro.fit.lm.lm_pixels` on the pixels ``pixels`` of a band from ``th`` (one row
-    each), block by block: (theta, cost)."""
-    th_out, cost = np.empty_like(th), np.empty(len(th), np.float32)
-    for i in range(0, len(th), blocks.BLOCK):
-        n = min(blocks.BLOCK, len(th) - i)
-        local = blocks.padded(np.arange(i, i + n))
-        idx = pixels[local]
-        sub_d = tuple(blocks.take(d, idx) for d in datas)
-        sub_p = tuple(p._replace(pixels=blocks.take(p.pixels, idx)) for p in pres)
-        t, c = lm.lm_pixels(th[local], sub_d, sub_p, pri, iterations)
-        th_out[i : i + n], cost[i : i + n] = np.asarray(t)[:n], np.asarray(c)[:n]
-    return th_out, cost

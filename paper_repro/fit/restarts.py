@@ -36,16 +36,27 @@ NEIGHBOURS = tuple((dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or d
 class PixelFits:
     """The per-pixel stage's state on one band of rows: each pixel's best fit so far (``th``,
     ``cost``, and ``frac``, the fraction of its data left unexplained), and the steps that may
-    improve it. A step maps ``(idx, data, pre)`` of a block of pixels to their (theta, cost)."""
+    improve it. A step maps ``(idx, data, pre)`` of a block of pixels to their (theta, cost).
+    ``part`` is one capture's band, or a list of bands of the same pixels, one per screen
+    placement: then every step works on their joint objective (:mod:`paper_repro.fit.placements`)."""
 
-    def __init__(self, part: Measurements, theta, iterations: int, emission: MonitorEmission, cfg: FitConfig):
-        self.pre = precomputed(part, emission, cfg)
-        self.data, self.pri = stage_data(part, self.pre, cfg), lm.Priors.of(cfg.point_priors)
+    def __init__(self, part: Measurements | list, theta, iterations: int, emission: MonitorEmission, cfg: FitConfig):
+        parts = [part] if isinstance(part, Measurements) else list(part)
+        pres = tuple(precomputed(p, emission, cfg) for p in parts)
+        datas = tuple(stage_data(p, pre, cfg) for p, pre in zip(parts, pres))
+        self.pre, self.data = (pres[0], datas[0]) if len(parts) == 1 else (pres, datas)
+        self.pri = lm.Priors.of(cfg.point_priors)
         self.iterations = iterations
         self.start = np.asarray(theta, np.float32)
         self.th = self.start.copy()
         self.cost, self.frac = np.full(len(self.start), np.inf, np.float32), np.full(len(self.start), np.inf, np.float32)
-        self.shape = part.Z.shape[:2]
+        self.shape = parts[0].Z.shape[:2]
+
+    def block(self, idx):
+        """The data and geometry terms of the pixels ``idx`` (of each capture)."""
+        if isinstance(self.pre, model.Precomputed):
+            return blocks.take(self.data, idx), self.pre._replace(pixels=blocks.take(self.pre.pixels, idx))
+        return blocks.take(self.data, idx), tuple(p._replace(pixels=blocks.take(p.pixels, idx)) for p in self.pre)
 
     def run(self, todo, step) -> None:
         """``step`` on the pixels ``todo`` in blocks of :data:`paper_repro.model.blocks.BLOCK` (the
@@ -54,7 +65,7 @@ class PixelFits:
             part_idx = todo[i : i + blocks.BLOCK]
             n = len(part_idx)
             idx = blocks.padded(part_idx)
-            sub_data, sub_pre = blocks.take(self.data, idx), self.pre._replace(pixels=blocks.take(self.pre.pixels, idx))
+            sub_data, sub_pre = self.block(idx)
             t, c = step(idx, sub_data, sub_pre)
             f = np.asarray(lm.data_fraction(t, sub_data, sub_pre))[:n]
             t, c = np.asarray(t)[:n], np.asarray(c)[:n]
