@@ -3,6 +3,8 @@ term, which one placement cannot; the joint objective adds the placements' data 
 that are not placements of one camera's view are refused."""
 
 import dataclasses
+import json
+from pathlib import Path
 
 import jax.numpy as jnp
 import numpy as np
@@ -16,7 +18,7 @@ from paper_repro.errors import UserError
 from paper_repro.fit import FitConfig, lm, placements, uncertainty
 from paper_repro.fit.stages import precomputed
 from paper_repro.model.emission import MonitorEmission
-from paper_repro.capture.setup import desktop, turned_screen
+from paper_repro.capture.setup import Setup, desktop, turned_screen
 
 
 @pytest.fixture(scope="module")
@@ -111,3 +113,18 @@ def test_only_a_moved_screen_makes_a_placement():
     for message, other in cases.items():
         with pytest.raises(UserError, match=message):
             placements.check_placements(base, [other])
+
+
+def test_the_joint_stage_restarts_what_it_leaves_unexplained():
+    """A 6 x 6 patch of MIX at 256 (its three captures stored in ``tests/data``: the screen in
+    place, tilted 25 degrees towards the normal and 20 away), started at the one-placement fit:
+    at a mirror stripe's steep edge (a_s 0.9, sigma 0.006, n_y -0.22) the capture's mirror
+    direction misses the screen, and that fit has a_s near 0. The tilted screen shows the lobe,
+    yet the joint LM alone leaves two pixels without it; the restarts of the joint stage find all."""
+    f = np.load(Path(__file__).resolve().parents[1] / "data" / "mix_256_tilted_patch.npz")
+    ms = [Measurements(f[f"Z{k}"], f[f"mask{k}"], f["points"], f["frequencies"], Setup.from_dict(json.loads(str(f[f"setup{k}"]))))
+          for k in range(3)]
+    emission = MonitorEmission(**json.loads(str(f["emission"])))
+    a_s_error = lambda cfg: np.abs(placements.refine(ms, f["start"], 60, emission, cfg, rows=6)[:, model.A_S] - f["truth"][:, model.A_S]).max(-1)
+    assert np.sort(a_s_error(FitConfig(refit_fraction=None)))[-2] > 0.5
+    assert a_s_error(FitConfig()).max() < 0.05
