@@ -69,6 +69,13 @@ def test_the_joint_objective_adds_the_data_terms(two_placements):
     np.testing.assert_allclose(np.asarray(lm.pixel_costs(jnp.asarray(theta), datas, pres, pri)), c, rtol=1e-4)
     with pytest.raises(ValueError, match="tuples of equal length"):
         lm.normal_equations(jnp.asarray(theta), datas, pres[:1], pri)
+    # the searches' exact albedos minimise the joint cost for the given lobe and normal
+    t, cost = (np.asarray(v) for v in lm.best_albedos(jnp.asarray(theta[:, model.Q]), datas, pres, pri))
+    np.testing.assert_allclose(cost, np.asarray(lm.pixel_costs(jnp.asarray(t), datas, pres, pri)), rtol=1e-3)
+    assert np.all(cost <= c * (1 + 1e-4))
+    energy = [np.sum(np.asarray(d.w) * np.abs(np.asarray(d.Z)) ** 2, axis=(1, 2)) for d in datas]
+    left = [f * e for f, e in zip((np.asarray(lm.data_fraction(jnp.asarray(theta), d, p)) for d, p in zip(datas, pres)), energy)]
+    np.testing.assert_allclose(np.asarray(lm.data_fraction(jnp.asarray(theta), datas, pres)), sum(left) / sum(energy), rtol=1e-4)
 
 
 def test_refine_stops_each_pixel_once_it_has_converged():
