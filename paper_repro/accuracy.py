@@ -13,7 +13,8 @@ exact dielectric and conductor Fresnel, unequal lobes), next to the two floors o
 ``python -m paper_repro.accuracy --size 256 --out figures/accuracy_256.json`` (``make accuracy``):
 the captures simulated first where missing, then the six datasets and the four material samples
 fitted and scored (its run time is in the report). Each number is compared with its goal (:data:`GOALS`) in
-the printed table. The goals are set for the six datasets; the material samples' rows are
+the printed table; rows of an earlier report at the same size (``--placement`` runs) are kept
+(:func:`previous_rows`). The goals are set for the six datasets; the material samples' rows are
 marked against the same numbers to show how far a fit of the model gets on reflectance it does
 not model (``copper`` has no diffuse albedo, so its relative a_d error has no scale; ``plastic``'s
 a_s of 0.04 is below :data:`paper_repro.evaluate.SPECULAR_VISIBLE`, so it has no a_s error). """
@@ -74,6 +75,22 @@ def format_row(name: str, row: dict) -> str:
             f"PSNR {views}{'' if ok['psnr_capture_db'] and ok['psnr_new_views_db'] else '*'} (truth {truth}; from truth {near})")
 
 
+def previous_rows(path: Path, size: int) -> dict:
+    """The rows of an earlier report at ``path`` made at the same size with the same lobe, or none:
+    a run keeps them beside the rows it measures (those it measures again it replaces), so that the
+    rows of other screen placements, each from its own run, stay in one report."""
+    if not path.exists():
+        return {}
+    old = json.loads(path.read_text())
+    return dict(old.get("samples", {})) if old.get("size") == size and old.get("lobe") == FitConfig().lobe else {}
+
+
+def report(rows: dict, size: int) -> dict:
+    """The report of ``rows`` (``samples``), with each row's :func:`goals_met`."""
+    return {"size": size, "lobe": FitConfig().lobe, "goals": GOALS, "samples": rows, "goals_met": {k: goals_met(r) for k, r in rows.items()},
+            "outside_model_family": [k for k in rows if k.split("+")[0] in MATERIALS]}
+
+
 def placement(text: str) -> Placement:
     """``--placement``'s argument (:meth:`~paper_repro.capture.setup.Placement.parse`)."""
     try:
@@ -93,7 +110,7 @@ def main(argv=None) -> int:
     ap.add_argument("names", nargs="*", help="samples (default: the six datasets, then the material samples)")
     args = ap.parse_args(argv)
     ws = Workspace(size=args.size, progress=True)
-    rows = {}
+    rows = previous_rows(args.out, args.size)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     for name in args.names or SAMPLES + MATERIALS:
         rows[name] = sample_row(ws, name)
@@ -102,9 +119,7 @@ def main(argv=None) -> int:
             key = ws.key(name, args.placement)
             rows[key] = sample_row(ws, name, tuple(args.placement))
             print(format_row(key, rows[key]), flush=True)
-        report = {"size": args.size, "lobe": FitConfig().lobe, "goals": GOALS, "samples": rows, "goals_met": {k: goals_met(r) for k, r in rows.items()},
-                  "outside_model_family": [k for k in rows if k.split("+")[0] in MATERIALS]}
-        args.out.write_text(json.dumps(report, indent=1))  # after every sample: a long run keeps what it has measured
+        args.out.write_text(json.dumps(report(rows, args.size), indent=1))  # after every sample: a long run keeps what it has measured
     print("* misses the goal; PSNR per view: " + "/".join(next(iter(rows.values()))["relight_psnr_db"]) + " (dB, the worst light)")
     print(f"wrote {args.out}")
     return 0

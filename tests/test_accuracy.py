@@ -1,5 +1,7 @@
 """paper_repro.accuracy: the accuracy goals applied to a table row."""
 
+import json
+
 from paper_repro import accuracy
 
 
@@ -17,3 +19,15 @@ def test_goals_met_and_the_marks():
     line = accuracy.format_row("mix", _row(a_d=0.2, grazing=20.0))
     assert "a_d 0.200*" in line and "40.0/33.0/20.0*" in line and "normals 1.000 " in line
     assert "from truth 41.0/34.0/21.0)" in line
+
+
+def test_a_run_keeps_the_rows_of_other_runs(tmp_path):
+    """Rows of an earlier report at the same size stay beside a run's (the placement rows come
+    from their own runs); a report of another size is not mixed in."""
+    out = tmp_path / "accuracy.json"
+    assert accuracy.previous_rows(out, 256) == {}
+    rows = {"mix": _row(), "mix+tilt-25+tilt20": _row(grazing=45.0)}
+    out.write_text(json.dumps(accuracy.report(rows, 256)))
+    assert set(accuracy.previous_rows(out, 256)) == set(rows)
+    assert accuracy.previous_rows(out, 128) == {}
+    assert accuracy.report(rows, 256)["goals_met"]["mix+tilt-25+tilt20"]["psnr_new_views_db"]
