@@ -387,10 +387,8 @@ def search_normals(theta: Float[Array, "P 10"], data: Data | tuple, pre: model.P
     :func:`lm_pixels` on all frequencies. Used where the LM ends far from the data: a narrow lobe
     seen off its initial position gives the local steps nothing to follow. Over several captures
     (tuples, :func:`captures`) the candidates' costs are the joint ones."""
-    if isinstance(data, Data):
-        data, pre = _at_frequencies(data, pre, max_frequency)
-    else:
-        data, pre = (tuple(x) for x in zip(*(_at_frequencies(d, p, max_frequency) for d, p in zip(*captures(data, pre)))))
+    low = [_at_frequencies(d, p, max_frequency) for d, p in zip(*captures(data, pre))]
+    data, pre = low[0] if isinstance(data, Data) else (tuple(d for d, _ in low), tuple(p for _, p in low))
     return _search_normals(theta, data, pre, pri, centre, radius, steps, sigma)
 
 

@@ -86,7 +86,6 @@ def refine(ms: list[Measurements], theta: Float[np.ndarray, "P 10"], iterations:
     N = ms[0].Z.shape[0]
     theta = np.asarray(theta, np.float32).reshape(N, N, -1)
     out = np.empty_like(theta)
-    limit = np.inf if cfg.refit_cost is None else cfg.refit_cost
     for y0 in range(0, N, rows):
         ys = slice(y0, min(y0 + rows, N))
         parts = [Measurements(m.Z[ys], m.mask[ys], m.points[ys], m.frequencies, m.setup) for m in ms]
@@ -101,9 +100,8 @@ def refine(ms: list[Measurements], theta: Float[np.ndarray, "P 10"], iterations:
                 break
         if cfg.refit_fraction is not None:
             s.iterations = ROUND
-            flagged = lambda: np.flatnonzero((s.frac > cfg.refit_fraction) | (s.cost > limit * np.median(s.cost)))
-            s.run(flagged(), s.restarts)
+            s.run(np.flatnonzero(s.unexplained(cfg)), s.restarts)
             if cfg.neighbour_restarts:
-                s.run(flagged(), s.neighbour_restart)
+                s.run(np.flatnonzero(s.unexplained(cfg)), s.neighbour_restart)
         out[ys] = s.th.reshape(ys.stop - ys.start, N, -1)
     return out.reshape(N * N, -1)

@@ -58,6 +58,15 @@ class PixelFits:
             return blocks.take(self.data, idx), self.pre._replace(pixels=blocks.take(self.pre.pixels, idx))
         return blocks.take(self.data, idx), tuple(p._replace(pixels=blocks.take(p.pixels, idx)) for p in self.pre)
 
+    def costly(self, cfg: FitConfig) -> np.ndarray:
+        """Pixels costing more than ``cfg.refit_cost`` times the median pixel (none without it)."""
+        limit = np.inf if cfg.refit_cost is None else cfg.refit_cost
+        return self.cost > limit * np.median(self.cost)
+
+    def unexplained(self, cfg: FitConfig) -> np.ndarray:
+        """Pixels leaving more than ``cfg.refit_fraction`` of their data unexplained, or costly."""
+        return (self.frac > cfg.refit_fraction) | self.costly(cfg)
+
     def run(self, todo, step) -> None:
         """``step`` on the pixels ``todo`` in blocks of :data:`paper_repro.model.blocks.BLOCK` (the
         last padded); keeps what lowers a pixel's cost."""
@@ -153,9 +162,7 @@ def fit_pixels(m: Measurements, theta: Float[np.ndarray, "P 10"], iterations: in
     if cfg.refit_fraction is None:
         return s.th
     th, cost, frac = s.th, s.cost, s.frac  # updated in place by the steps
-    limit = np.inf if cfg.refit_cost is None else cfg.refit_cost
-    costly = lambda: cost > limit * np.median(cost)
-    unexplained = lambda: (frac > cfg.refit_fraction) | costly()
+    costly, unexplained = lambda: s.costly(cfg), lambda: s.unexplained(cfg)
     bright = lambda: np.maximum(th[:, model.A_D].max(-1), th[:, model.A_S].max(-1)) > cfg.refit_albedo
     above = lambda fraction: np.zeros(len(th), bool) if fraction is None else frac > fraction  # None: no pixel
     s.run(np.flatnonzero(costly() & (frac <= cfg.refit_fraction)), s.lm_steps)
