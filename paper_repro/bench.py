@@ -305,6 +305,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--calibrate-capture", default=None, help="white-paper capture store to time the monitor calibration on (e.g. data/paper_128.zarr)")
     ap.add_argument("--skip", nargs="*", default=[], choices=["model", "quadrature", "simulate"], help="sections to leave out")
     args = ap.parse_args(argv)
+    if args.fit_capture and not args.fit_monitor:
+        ap.error("--fit-capture needs --fit-monitor: the monitor calibration JSON of its screen (e.g. results/monitor_desktop_256.json)")
     report = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(), "jax": jax.__version__, "device": str(jax.devices()[0])}}
     if "model" not in args.skip:
         report["model"] = bench_model(args.size, args.chunk, args.repeat)
