@@ -369,7 +369,7 @@ def from_truth(truth: xr.Dataset, emission, iterations: int = 20, more=()) -> di
     m = measurements(truth, cfg.saturation)
     if more:
         placements.check_placements(truth, more)
-        ms = [m] + [measurements(d, cfg.saturation) for d in more]
+        ms = placements.facing([m] + [measurements(d, cfg.saturation) for d in more], truth_theta(truth), cfg)
         theta = placements.refine(ms, truth_theta(truth), iterations, emission, cfg, rows=max(1, cfg.chunk // m.Z.shape[0]))
     else:
         theta = fit_pixels(m, truth_theta(truth), iterations, emission, cfg)

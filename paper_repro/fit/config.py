@@ -45,6 +45,9 @@ class FitConfig:
                                     placements (:mod:`paper_repro.fit.placements`; only with them), at most
     ``placement_tolerance`` project ... a pixel stops once its joint cost falls by less than this
                                     fraction over a round of ``placements.ROUND`` steps (converged)
+    ``horizon_fraction``  project   ... each placement's data dropped at the pixels that see more of
+                                    its screen below their tangent plane (None: all kept;
+                                    :func:`~paper_repro.fit.placements.facing`)
     ``lobe``              both      ``"app_c"``: App. C's lobe (the paper's); ``"microfacet"``: the
                                     Beckmann microfacet lobe's moments (this project's default,
                                     :data:`paper_repro.model.SPECULAR_LOBES`)
@@ -75,6 +78,7 @@ class FitConfig:
     uncertainty: bool = True
     placement_iterations: int = 60
     placement_tolerance: float = 1e-4
+    horizon_fraction: float | None = 0.05
     lobe: str = "microfacet"
 
     def __post_init__(self):

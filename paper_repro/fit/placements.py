@@ -21,14 +21,25 @@ also shows the lobes of normals whose mirror direction misses the screen in its 
 :func:`paper_repro.capture.setup.turned_screen` gives the simulator further placements, turned
 about the normal or tilted. The same monitor shows the patterns in every placement, so one
 emission calibration (App. A) serves them all.
+
+The model's diffuse term (App. B) integrates :math:`n^\top\omega_i` over the whole screen, as a
+linear function of the normal: it assumes the screen lies above the pixel's tangent plane. A
+steep facet facing away from a placement of the screen sees part of it below that plane, where
+the photos (the true :math:`(n^\top\omega_i)^+`) get nothing and the model subtracts light; no
+unknowns fit such data (a fit started at the truth leaves it for an all-specular pixel). With
+several placements there is other data of that pixel: :func:`facing` drops a capture's data at
+the pixels that see more than ``FitConfig.horizon_fraction`` of its screen below their tangent
+plane, as long as another capture of the pixel is kept.
 """
 
 from __future__ import annotations
 
+import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 from jaxtyping import Float
 
+from .. import model
 from ..capture.readers import Measurements, setup_of
 from ..errors import UserError
 from ..model.emission import MonitorEmission
@@ -62,6 +73,49 @@ def check_placements(ds: xr.Dataset, more) -> None:
             raise UserError(f"{where} was taken with another screen (aspect or size differ): use the same monitor in every placement")
 
 
+HORIZON_NODES = (48, 27)
+"""Screen points per axis (x, y) of :func:`below_horizon`'s count."""
+
+
+def below_horizon(m: Measurements, normals: Float[np.ndarray, "P 3"]) -> Float[np.ndarray, " P"]:
+    r"""The fraction of the screen of capture ``m`` that lies below each pixel's tangent plane
+    (:math:`(X(x) - p)^\top n < 0`, Eq. 2's :math:`X`), for unit ``normals`` (N*N, 3): counted on a
+    grid of :data:`HORIZON_NODES` screen points (0 where the whole screen is above it).
+
+    >>> from paper_repro.capture.setup import desktop
+    >>> m = Measurements(None, None, np.zeros((1, 1, 3)), None, desktop())
+    >>> float(below_horizon(m, np.array([[0.0, 0.0, 1.0]]))[0]), float(below_horizon(m, np.array([[0.0, 0.0, -1.0]]))[0])
+    (0.0, 1.0)
+    """
+    st = m.setup
+    u = np.linspace(-np.pi, np.pi, HORIZON_NODES[0])
+    v = np.linspace(-np.pi / st.aspect, np.pi / st.aspect, HORIZON_NODES[1])
+    x = np.stack(np.meshgrid(u, v), -1).reshape(-1, 2)
+    n = np.asarray(normals, np.float64).reshape(-1, 3)
+    p = np.asarray(m.points, np.float64).reshape(-1, 3)
+    # (T x + t - p) . n = x . (T^T n) + (t - p) . n: one product per pixel and screen point
+    height = (n @ st.T) @ x.T + np.sum((st.t - p) * n, -1)[:, None]
+    return np.mean(height < 0, axis=-1)
+
+
+def facing(ms: list[Measurements], theta: Float[np.ndarray, "P 10"], cfg: FitConfig) -> list[Measurements]:
+    """The captures ``ms`` (one per screen placement) with each one's data masked at the pixels
+    that see more than ``cfg.horizon_fraction`` of its screen below their tangent plane
+    (:func:`below_horizon`, the normals of ``theta``; module doc), except where that would leave
+    a pixel no capture; all kept with ``horizon_fraction`` None."""
+    if cfg.horizon_fraction is None:
+        return list(ms)
+    n = np.asarray(model.unpack(jnp.asarray(theta))[4])
+    drop = np.stack([below_horizon(m, n) > cfg.horizon_fraction for m in ms])
+    drop[:, drop.all(0)] = False
+    out = []
+    for m, d in zip(ms, drop):
+        mask = np.array(m.mask, copy=True)
+        mask.reshape((-1,) + mask.shape[2:])[d] = False
+        out.append(Measurements(m.Z, mask, m.points, m.frequencies, m.setup))
+    return out
+
+
 ROUND = 10
 """LM steps between two convergence checks of :func:`refine`."""
 
@@ -71,7 +125,8 @@ def refine(ms: list[Measurements], theta: Float[np.ndarray, "P 10"], iterations:
     """Up to ``iterations`` Levenberg-Marquardt steps per pixel on the joint objective of the
     captures ``ms`` (the same N x N pixels, one per screen placement; module doc) from ``theta``
     (N*N, 10), in bands of ``rows`` rows and blocks of :data:`paper_repro.model.blocks.BLOCK` pixels;
-    then the per-pixel stage's restarts on the joint objective.
+    then the per-pixel stage's restarts on the joint objective. ``ms`` as :func:`facing` returns
+    them for ``theta``.
 
     The steps run in rounds of :data:`ROUND`; a pixel whose cost fell by less than
     ``cfg.placement_tolerance`` of itself over a round has converged and takes no more (most of a

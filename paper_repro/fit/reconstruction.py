@@ -257,6 +257,7 @@ def _reconstruct(ds, full: Measurements, emission, cfg: FitConfig, out, overwrit
     bar.update(1)
     ms_hi = [m_hi] + [downsample(m, hi) for m in others]
     if others:
+        ms_hi = placements.facing(ms_hi, theta_hi.reshape(hi * hi, -1), cfg)
         t = time.perf_counter()
         bar.set_description(f"fit: {hi}x{hi} per pixel, {len(ms_hi)} screen placements, up to {cfg.placement_iterations} iterations")
         theta_hi = placements.refine(ms_hi, theta_hi.reshape(hi * hi, -1), cfg.placement_iterations, emission, cfg, rows).reshape(hi, hi, -1)

@@ -135,3 +135,20 @@ def test_the_joint_stage_restarts_what_it_leaves_unexplained():
     a_s_error = lambda cfg: np.abs(placements.refine(ms, f["start"], 60, emission, cfg, rows=6)[:, model.A_S] - f["truth"][:, model.A_S]).max(-1)
     assert np.sort(a_s_error(FitConfig(refit_fraction=None)))[-2] > 0.5
     assert a_s_error(FitConfig()).max() < 0.05
+
+
+def test_facing_drops_the_captures_a_steep_facet_sees_below_its_tangent_plane():
+    """Three pixels at the sample's centre, the screen in place (A), tilted 25 degrees towards the
+    normal (B) and 20 away (C): flat, a facet sloping away from the screen (n_y/n_z = -0.6: A and
+    C partly below its tangent plane, B not) and a steeper one (-3: every screen partly below)."""
+    setups = [desktop(), turned_screen(desktop(), 0.0, -25.0), turned_screen(desktop(), 0.0, 20.0)]
+    pts = np.zeros((1, 3, 3))
+    ms = [Measurements(np.zeros((1, 3, 2, 3), np.complex64), np.ones((1, 3, 2, 3), bool), pts, np.zeros((2, 2)), s) for s in setups]
+    slopes = np.array([[0.0, 0.0], [0.0, -0.6], [0.0, -3.0]])
+    theta = np.asarray(model.pack(np.zeros((3, 3)), np.zeros((3, 3)), np.full(3, 0.1), np.full(3, 1.3), slopes))
+    n = np.asarray(model.unpack(jnp.asarray(theta))[4])
+    below = np.stack([placements.below_horizon(m, n) for m in ms])
+    assert below[:, 0].max() == 0 and below[1, 1] == 0 and min(below[0, 1], below[2, 1]) > 0.1 and below[:, 2].min() > 0.5
+    kept = np.stack([m.mask[0, :, 0, 0] for m in placements.facing(ms, theta, FitConfig())])
+    np.testing.assert_array_equal(kept, [[True, False, True], [True, True, True], [True, False, True]])
+    assert all(m.mask.all() for m in placements.facing(ms, theta, FitConfig(horizon_fraction=None)))
