@@ -76,6 +76,9 @@ def check_placements(ds: xr.Dataset, more) -> None:
 HORIZON_NODES = (48, 27)
 """Screen points per axis (x, y) of :func:`below_horizon`'s count."""
 
+HORIZON_CHUNK = 8192
+"""Pixels per product of :func:`below_horizon` (memory bounded by this many x the screen points)."""
+
 
 def below_horizon(m: Measurements, normals: Float[np.ndarray, "P 3"]) -> Float[np.ndarray, " P"]:
     r"""The fraction of the screen of capture ``m`` that lies below each pixel's tangent plane
@@ -93,9 +96,12 @@ def below_horizon(m: Measurements, normals: Float[np.ndarray, "P 3"]) -> Float[n
     x = np.stack(np.meshgrid(u, v), -1).reshape(-1, 2)
     n = np.asarray(normals, np.float64).reshape(-1, 3)
     p = np.asarray(m.points, np.float64).reshape(-1, 3)
-    # (T x + t - p) . n = x . (T^T n) + (t - p) . n: one product per pixel and screen point
-    height = (n @ st.T) @ x.T + np.sum((st.t - p) * n, -1)[:, None]
-    return np.mean(height < 0, axis=-1)
+    out = np.empty(len(n))
+    for i in range(0, len(n), HORIZON_CHUNK):  # (T x + t - p) . n = x . (T^T n) + (t - p) . n
+        ni = n[i : i + HORIZON_CHUNK]
+        height = (ni @ st.T) @ x.T + np.sum((st.t - p[i : i + HORIZON_CHUNK]) * ni, -1)[:, None]
+        out[i : i + HORIZON_CHUNK] = np.mean(height < 0, axis=-1)
+    return out
 
 
 def facing(ms: list[Measurements], theta: Float[np.ndarray, "P 10"], cfg: FitConfig) -> list[Measurements]:
