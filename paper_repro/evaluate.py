@@ -366,13 +366,13 @@ def from_truth(truth: xr.Dataset, emission, iterations: int = 20, more=()) -> di
     other screen placements, the joint objective's (:func:`paper_repro.fit.placements.refine`)."""
 
     cfg = FitConfig(refit_fraction=None)
-    m = measurements(truth, cfg.saturation)
+    m, start = measurements(truth, cfg.saturation), truth_theta(truth)
     if more:
         placements.check_placements(truth, more)
-        ms = placements.facing([m] + [measurements(d, cfg.saturation) for d in more], truth_theta(truth), cfg)
-        theta = placements.refine(ms, truth_theta(truth), iterations, emission, cfg, rows=max(1, cfg.chunk // m.Z.shape[0]))
+        ms = placements.facing([m] + [measurements(d, cfg.saturation) for d in more], start, cfg)
+        theta = placements.refine(ms, start, iterations, emission, cfg, rows=max(1, cfg.chunk // m.Z.shape[0]))
     else:
-        theta = fit_pixels(m, truth_theta(truth), iterations, emission, cfg)
+        theta = fit_pixels(m, start, iterations, emission, cfg)
     psnr = relight_psnr(truth_result(truth, emission, theta), truth, emission)
     return {**map_metrics(maps(theta, m), truth), "relight_psnr_db": {v: p["min"] for v, p in psnr.items()}}
 
