@@ -30,6 +30,7 @@ from pathlib import Path
 from . import evaluate
 from .capture.setup import Placement
 from .fit import FitConfig
+from .model import SPECULAR_LOBES
 from .pipeline import ROOT, SAMPLES, Workspace
 from .simulate.samples import MATERIALS
 
@@ -45,8 +46,8 @@ def sample_row(ws: Workspace, name: str, placements=()) -> dict:
     metrics = ws.metrics(name, placements)
     truth, emission = ws.capture(name), ws.monitor(ws.screen(name))
     t = time.perf_counter()
-    psnr = evaluate.relight_psnr(evaluate.truth_result(truth, emission), truth, emission)
-    floor = evaluate.from_truth(truth, emission, more=[ws.placement(name, a) for a in placements])
+    psnr = evaluate.relight_psnr(evaluate.truth_result(truth, emission, lobe=ws.lobe), truth, emission)
+    floor = evaluate.from_truth(truth, emission, more=[ws.placement(name, a) for a in placements], lobe=ws.lobe)
     return {**metrics, "fit_s": ws.result(name, placements).attrs["timings_s"]["total"], "floors_s": time.perf_counter() - t,
             "truth_psnr_db": {v: p["min"] for v, p in psnr.items()}, "from_truth": floor}
 
@@ -107,14 +108,16 @@ def main(argv=None) -> int:
     ap.add_argument("--placement", type=placement, action="append", default=[], metavar="PLACEMENT",
                     help="also fit each sample with its screen moved: an azimuth in degrees (90), tiltDEG (tilt-25: towards the "
                          "normal) or screenAZtiltDEG; repeatable, all placements fitted jointly")
+    ap.add_argument("--lobe", choices=tuple(SPECULAR_LOBES), default=FitConfig().lobe,
+                    help="the fit's specular lobe (FitConfig.lobe); rows of another than the default are keyed NAME+LOBE")
     ap.add_argument("names", nargs="*", help="samples (default: the six datasets, then the material samples)")
     args = ap.parse_args(argv)
-    ws = Workspace(size=args.size, progress=True)
+    ws = Workspace(size=args.size, progress=True, lobe=args.lobe)
     rows = previous_rows(args.out, args.size)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     for name in args.names or SAMPLES + MATERIALS:
-        rows[name] = sample_row(ws, name)
-        print(format_row(name, rows[name]), flush=True)
+        rows[ws.key(name)] = sample_row(ws, name)
+        print(format_row(ws.key(name), rows[ws.key(name)]), flush=True)
         if args.placement:
             key = ws.key(name, args.placement)
             rows[key] = sample_row(ws, name, tuple(args.placement))

@@ -292,6 +292,7 @@ def _fit(args) -> int:
     cfg = FitConfig() if args.per_pixel_size is None else FitConfig(high_res=(args.per_pixel_size, FitConfig().high_res[1]))
     if args.basic_restarts:
         cfg = dataclasses.replace(cfg, lobe_fraction=None, refit_cost=None, flat_restarts=False, neighbour_restarts=False)
+    cfg = dataclasses.replace(cfg, lobe=args.lobe)
     stage_plan(ds.sizes["y"], cfg)
     client = None if args.scheduler is None else _connect(args.scheduler)
     try:
@@ -514,6 +515,9 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--per-pixel-size", type=int, default=None, help="resolution of the per-pixel stage, dividing the capture's (default 512)")
     f.add_argument("--basic-restarts", action="store_true",
                    help="restart only the pixels with unexplained data or a_d > 1, around their start (faster, less accurate; figures/README.md)")
+    f.add_argument("--lobe", choices=("microfacet", "ggx", "app_c"), default="microfacet",  # model.SPECULAR_LOBES
+                   help="the model's specular lobe: Beckmann microfacet (default), GGX (heavier tails: plastics, metals), "
+                   "or App. C's Gaussians (the paper's)")
     f.add_argument("--force-monitor", action="store_true", help="use a monitor calibration made on another (or an unrecorded) screen")
     f.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                    help="run the per-pixel stage on the dask.distributed cluster of this scheduler (default: local threads)")
@@ -552,12 +556,13 @@ def _parser() -> argparse.ArgumentParser:
                    help="white disk on the capture screen: centre and radius in screen units (the screen is [-pi, pi] x [-pi/a, pi/a])")
     r.add_argument("--camera", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
                    help="camera position in world units, Z > 0 (default: the capture's camera)")
-    r.add_argument("--fresnel", choices=("schlick", "none", "capture"), default="schlick",  # evaluate.RELIGHT_FRESNEL
+    r.add_argument("--fresnel", choices=("schlick", "none", "capture", "conductor"), default="schlick",  # evaluate.RELIGHT_FRESNEL
                    help="schlick: Fresnel restored at the new geometry (default); none: the normal-incidence a_s as is; "
-                   "capture: the capture's factor frozen (Fig. 10's 'without Fresnel')")
-    r.add_argument("--lobe", choices=("microfacet", "blinn", "gaussian"), default=None,  # render.LOBES
-                   help="the specular lobe: Beckmann microfacet, Blinn (the paper's renderings) or App. C's Gaussians "
-                   "(default: the one the fit's model used, microfacet unless it was fitted with the paper's App. C lobe)")
+                   "capture: the capture's factor frozen (Fig. 10's 'without Fresnel'); conductor: a metal's "
+                   "(Schlick's curve with the pixel's own F0)")
+    r.add_argument("--lobe", choices=("microfacet", "ggx", "blinn", "gaussian"), default=None,  # render.LOBES
+                   help="the specular lobe: Beckmann microfacet, GGX, Blinn (the paper's renderings) or App. C's Gaussians "
+                   "(default: the one the fit's model used)")
     r.add_argument("--black-level", type=float, default=0.0, help="the rest of the screen glows at this fraction of white (default 0; the simulator's 0.002)")
     r.add_argument("--ambient", type=float, default=0.0, help="room light reaching the sample, relative to white (default 0; the simulator's 0.002)")
     r.add_argument("--out", required=True, help="output rendering, linear EXR (the sample square, row 0 = +y)")

@@ -279,8 +279,8 @@ LOBES = ("linearised", "exact", "brdf")
 a check of the "app_c" model), the exact pull-back of App. C's half-vector Gaussians, and the simulator's lobe."""
 
 
-@partial(jax.jit, static_argnames=("nodes", "radius", "aspect", "emission", "lobe"))
-def _lobe_block(theta, p, wo, x0, d, T, t, ns, omega, nodes, radius, aspect, emission, lobe):
+@partial(jax.jit, static_argnames=("nodes", "radius", "aspect", "emission", "lobe", "material"))
+def _lobe_block(theta, p, wo, x0, d, T, t, ns, omega, nodes, radius, aspect, emission, lobe, material):
     _, _, sigma, gamma, n = model.unpack(theta)
     dt = p.dtype
     we = G.product(jax.tree.map(lambda v: jnp.asarray(v, dt), G.window_gaussian(aspect)), emission.gaussian(x0, d))
@@ -313,13 +313,15 @@ def _lobe_block(theta, p, wo, x0, d, T, t, ns, omega, nodes, radius, aspect, emi
             else:
                 frame = brdf.tangent_frame(n)[:, None]
                 cos_o = jnp.sum(n * wo, -1)
-                val = 0.5 * brdf.specular_lobe(wi, jnp.broadcast_to(wo[:, None, :], wi.shape), frame, s_l[:, None]) * solid
+                val = 0.5 * brdf.specular_lobe(wi, jnp.broadcast_to(wo[:, None, :], wi.shape), frame, s_l[:, None],
+                                               material=material) * solid
                 val = val / (fresnel.schlick(cos_o) / fresnel.F0)[:, None]  # per observed a_s (Sec. 5.2)
         total = total + grid_transform(val * WE, m, L, u, wq, omega)
     return total
 
 
-def exact_lobe_spectra(theta, setup, points, emission, omega, lobe: str = "exact", s: DiagnosisSettings = DiagnosisSettings()):
+def exact_lobe_spectra(theta, setup, points, emission, omega, lobe: str = "exact", s: DiagnosisSettings = DiagnosisSettings(),
+                       material: brdf.Material = brdf.DEFAULT):
     r"""Specular geometry spectra (P, F), the counterpart of :func:`paper_repro.model.specular_spectrum`
     (per unit observed ``a_s``) by quadrature of the lobe times :math:`N_W N_E` (App. C, Eq. 9-11):
 
@@ -331,7 +333,8 @@ def exact_lobe_spectra(theta, setup, points, emission, omega, lobe: str = "exact
       :math:`dy = d\omega_h/\cos^3\theta_h`): normalised over the half-vector plane, not the screen;
     * ``"brdf"``: the simulator's lobe (:func:`paper_repro.simulate.brdf.specular_lobe`:
       Beckmann, Smith shadowing and Schlick's factor across the lobe) times :math:`d/D^3`,
-      divided by Schlick's factor at the capture geometry (the observed ``a_s``, Sec. 5.2).
+      divided by Schlick's factor at the capture geometry (the observed ``a_s``, Sec. 5.2); another
+      ``material`` (:class:`paper_repro.simulate.brdf.Material`) draws its lobes (GGX) instead.
 
     Each of the two lobes on its own grid along its product with :math:`N_W N_E` (``s.nodes`` per
     axis, +-``s.radius`` standard deviations). ``theta`` (P, 10); float64 where JAX has it enabled."""
@@ -347,7 +350,7 @@ def exact_lobe_spectra(theta, setup, points, emission, omega, lobe: str = "exact
     for i in range(0, len(p), s.quad_block):
         sl = blocks.padded(np.arange(i, min(i + s.quad_block, len(p))), s.quad_block)
         r = _lobe_block(cast(theta[sl]), cast(p[sl]), cast(wo[sl]), cast(x0[sl]), cast(d[sl]), cast(setup.T), cast(setup.t),
-                        cast(setup.screen_normal), cast(omega), s.nodes, s.radius, setup.aspect, emission, lobe)
+                        cast(setup.screen_normal), cast(omega), s.nodes, s.radius, setup.aspect, emission, lobe, material)
         out.append(np.asarray(r)[: min(s.quad_block, len(p) - i)])
     return np.concatenate(out)
 

@@ -119,9 +119,10 @@ def check_pair(result: xr.Dataset, truth: xr.Dataset) -> None:
             raise UserError("the result was fitted from a capture of another geometry (setup) than the truth store's")
 
 
-RELIGHT_FRESNEL = {"schlick": True, "none": False, "capture": "capture"}
+RELIGHT_FRESNEL = {"schlick": True, "none": False, "capture": "capture", "conductor": "conductor"}
 """Named Fresnel modes -> :func:`paper_repro.render.render_maps`'s ``fresnel``: Schlick's factor
-restored at the new geometry; none (the normal-incidence a_s as is); the capture's factor frozen."""
+restored at the new geometry; none (the normal-incidence a_s as is); the capture's factor frozen;
+a metal's (Schlick's curve with the pixel's own F0)."""
 
 
 def relight_result(result: xr.Dataset, disk, camera=None, fresnel: str = "schlick", lobe: str | None = None,
@@ -294,16 +295,25 @@ def evaluate(result: xr.Dataset, truth: xr.Dataset, relight: bool = True) -> dic
     return out
 
 
-def relight_renderings(result: xr.Dataset, truth: xr.Dataset, fresnel=True, emission=None) -> np.ndarray:
+def sample_fresnel(truth: xr.Dataset):
+    """The renderer's Fresnel mode for a simulated sample (:func:`paper_repro.render.render_maps`):
+    ``"conductor"`` for a metal (its capture's ``material`` attribute says so, as the user of a real
+    capture knows a metal), else True (Schlick's with :math:`F_0 = 0.06`, the paper's Sec. 5.2)."""
+    kind = ((truth.attrs.get("material") or {}).get("fresnel") or {}).get("kind")
+    return "conductor" if kind == "conductor" else True
+
+
+def relight_renderings(result: xr.Dataset, truth: xr.Dataset, fresnel=None, emission=None) -> np.ndarray:
     """The fitted maps rendered (:mod:`paper_repro.render`) as the simulated capture's relighting
     photos see them: under each of its white disks, from each of its views, (view, light, N, N, 3).
     The photos also hold the panel's black level (the rest of the screen glows at
     ``black_level`` of white) and the room's ambient light; both are added by linearity from the
     capture's display and camera attributes, in the fit's units (``c_E`` = camera units).
     ``fresnel``: as in :func:`paper_repro.render.render_maps` (``"capture"``: Fig. 10's "without
-    Fresnel")."""
+    Fresnel"); None: the sample's own (:func:`sample_fresnel`)."""
 
     emission = MonitorEmission(**result.attrs["emission"]) if emission is None else emission
+    fresnel = sample_fresnel(truth) if fresnel is None else fresnel
     at = truth.attrs
     setup = setup_of(truth)
     pts = sample_points(truth)
@@ -345,27 +355,29 @@ def truth_theta(truth: xr.Dataset) -> np.ndarray:
     return model.pack(truth.a_d.values.reshape(-1, 3), a_obs, truth.sigma.values.ravel(), truth.gamma.values.ravel(), n[:, :2] / n[:, 2:3])
 
 
-def truth_result(truth: xr.Dataset, emission, theta=None) -> xr.Dataset:
+def truth_result(truth: xr.Dataset, emission, theta=None, lobe: str = FitConfig().lobe) -> xr.Dataset:
     """The ground-truth maps as a result Dataset (the capture's geometry, the calibrated
-    ``emission``): :func:`relight_psnr` of it is what a perfect fit would score. ``theta``
-    (N*N, 10): other unknowns in their place (e.g. a fit started at the truth)."""
-
+    ``emission``): :func:`relight_psnr` of it is what a perfect fit would score, its maps drawn as
+    the specular ``lobe`` (``FitConfig.lobe``) says. ``theta`` (N*N, 10): other unknowns in their
+    place (e.g. a fit started at the truth)."""
 
     attrs = {"capture": {k: truth.attrs[k] for k in ("sample", "size", "seed") if k in truth.attrs}, "setup": truth.attrs["setup"],
-             "emission": dataclasses.asdict(emission), "source": "ground truth" if theta is None else "unknowns given"}
+             "emission": dataclasses.asdict(emission), "source": "ground truth" if theta is None else "unknowns given",
+             "settings": {"lobe": lobe}}
     theta = truth_theta(truth) if theta is None else theta
     return results.result_dataset(maps(theta, measurements(truth)), truth.x.values, truth.y.values, attrs)
 
 
-def from_truth(truth: xr.Dataset, emission, iterations: int = 20, more=()) -> dict:
+def from_truth(truth: xr.Dataset, emission, iterations: int = 20, more=(), lobe: str = FitConfig().lobe) -> dict:
     """:func:`map_metrics` of the per-pixel stage (:func:`paper_repro.fit.fit_pixels`, no
     searches) started at the truth and run ``iterations`` LM steps at the data resolution: the
     minimum the per-pixel objective has near the truth for this capture's noise; with its relit
     PSNR per view (``relight_psnr_db``, the worst light: what the capture's data can tell a new
     view, e.g. nothing of a lobe that never reflects the screen). With ``more``, captures of
-    other screen placements, the joint objective's (:func:`paper_repro.fit.placements.refine`)."""
+    other screen placements, the joint objective's (:func:`paper_repro.fit.placements.refine`).
+    ``lobe``: the model's specular lobe (``FitConfig.lobe``)."""
 
-    cfg = FitConfig(refit_fraction=None)
+    cfg = FitConfig(refit_fraction=None, lobe=lobe)
     m, start = measurements(truth, cfg.saturation), truth_theta(truth)
     if more:
         placements.check_placements(truth, more)
@@ -373,6 +385,6 @@ def from_truth(truth: xr.Dataset, emission, iterations: int = 20, more=()) -> di
         theta = placements.refine(ms, start, iterations, emission, cfg, rows=max(1, cfg.chunk // m.Z.shape[0]))
     else:
         theta = fit_pixels(m, start, iterations, emission, cfg)
-    psnr = relight_psnr(truth_result(truth, emission, theta), truth, emission)
+    psnr = relight_psnr(truth_result(truth, emission, theta, lobe), truth, emission)
     return {**map_metrics(maps(theta, m), truth), "relight_psnr_db": {v: p["min"] for v, p in psnr.items()}}
 

@@ -52,8 +52,9 @@ CALIBRATION = {"desktop": "paper", "laptop": "paper_laptop"}
 """The white-paper capture that calibrates each screen (App. A)."""
 REFERENCE_ALBEDO = 0.8
 """The simulated white paper's albedo (:func:`paper_repro.simulate.samples.paper`)."""
-FRESNEL_MODES = {"fresnel": True, "capture_fresnel": "capture"}
-"""Renderings kept per dataset: Schlick at the new geometry, and frozen at the capture's (Fig. 10)."""
+FRESNEL_MODES = {"fresnel": None, "capture_fresnel": "capture"}
+"""Renderings kept per dataset: Fresnel at the new geometry (Schlick's, a metal's for a metal:
+:func:`paper_repro.evaluate.sample_fresnel`), and frozen at the capture's (Fig. 10)."""
 
 
 PLACEMENT_NOISE_SEED = 7_000_001
@@ -69,12 +70,19 @@ def _mtime(path: Path) -> float:
 
 @dataclass(frozen=True)
 class Workspace:
-    """Where a figure run keeps its captures and results, and at which size."""
+    """Where a figure run keeps its captures and results, at which size, and the specular lobe its
+    fits use (``FitConfig.lobe``; results of another than the default are kept apart, ``+LOBE``)."""
 
     size: int = 128
     data: Path = ROOT / "data"
     results: Path = ROOT / "results"
     progress: bool = False
+    lobe: str = FitConfig().lobe
+
+    @property
+    def config(self) -> FitConfig:
+        """The fit's settings: the defaults with this workspace's lobe."""
+        return FitConfig(lobe=self.lobe)
 
     @classmethod
     def from_env(cls, progress: bool = False) -> Workspace:
@@ -94,11 +102,12 @@ class Workspace:
     def placement_path(self, name: str, placement) -> Path:
         return self.data / f"{name}_{self.size}_{Placement.parse(placement).name}.zarr"
 
-    @staticmethod
-    def key(name: str, placements=()) -> str:
+    def key(self, name: str, placements=()) -> str:
         """``name``, with ``+NAME`` for each other screen placement of the fit (its
-        :attr:`~paper_repro.capture.setup.Placement.name`: ``+screen90``, ``+tilt-25``)."""
-        return name + "".join(f"+{Placement.parse(p).name}" for p in placements)
+        :attr:`~paper_repro.capture.setup.Placement.name`: ``+screen90``, ``+tilt-25``), then
+        ``+LOBE`` for a lobe other than the default (``+ggx``)."""
+        lobe = "" if self.lobe == FitConfig().lobe else f"+{self.lobe}"
+        return name + "".join(f"+{Placement.parse(p).name}" for p in placements) + lobe
 
     def result_path(self, name: str, placements=()) -> Path:
         return self.results / f"{self.key(name, placements)}_{self.size}.zarr"
@@ -183,7 +192,7 @@ class Workspace:
         if self.result_stale(name, placements):
             self._say(f"fitting {self.key(name, placements)}")
             path.parent.mkdir(parents=True, exist_ok=True)
-            reconstruct(ds, emission, out=path, overwrite=True, progress=self.progress, more=more)
+            reconstruct(ds, emission, self.config, out=path, overwrite=True, progress=self.progress, more=more)
         return open_result(path)
 
     def result_stale(self, name: str, placements=()) -> str | None:
@@ -197,7 +206,7 @@ class Workspace:
         made_from = [self.capture_path(name), self.monitor_path(self.screen(name))] + [self.placement_path(name, a) for a in placements]
         if _mtime(path) < max(_mtime(p) for p in made_from):
             return "older than its capture or calibration"
-        settings = json.loads(json.dumps(FitConfig().as_dict(), default=str))
+        settings = json.loads(json.dumps(self.config.as_dict(), default=str))
         attrs = open_result(path).attrs
         if attrs.get("settings") != settings:
             return "other settings"

@@ -489,3 +489,16 @@ def test_a_second_screen_placement_is_simulated_fitted_and_checked(work, tmp_pat
             *FIT, match="the screen where the capture has it")
     refused(capsys, "fit", work / "cap.zarr", "--placement", second, "--monitor", work / "monitor.json", "--out", second, "--overwrite", *FIT,
             match="input")
+
+
+def test_the_cli_offers_every_lobe_and_fresnel_mode():
+    """The fit's and the relighting's choices are the library's (the parser lists them by hand)."""
+    import argparse
+
+    from paper_repro import cli, evaluate, model, render
+
+    sub = next(a for a in cli._parser()._actions if isinstance(a, argparse._SubParsersAction)).choices
+    choices = lambda cmd, opt: set(next(a for a in sub[cmd]._actions if opt in a.option_strings).choices)
+    assert choices("fit", "--lobe") == set(model.SPECULAR_LOBES)
+    assert choices("relight", "--lobe") == set(render.LOBES)
+    assert choices("relight", "--fresnel") == set(evaluate.RELIGHT_FRESNEL)

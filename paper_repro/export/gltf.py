@@ -93,7 +93,7 @@ def write_gltf(ds, out_dir, overwrite: bool = False) -> Path:
 
     a_s = np.asarray(ds.a_s.values, np.float64)
     spec_factor = np.maximum(a_s.reshape(-1, 3).max(0) / F0, 1e-6)
-    roughness = np.sqrt(np.clip(tx.ggx_alpha(ds.sigma.values, ds.gamma.values), 0, 1))
+    roughness = np.sqrt(np.clip(tx.result_ggx_alpha(ds), 0, 1))
     _png(out_dir / "textures" / "base_color.png", _srgb(ds.a_d.values))
     _png(out_dir / "textures" / "metallic_roughness.png", np.stack([np.zeros_like(roughness), roughness, np.zeros_like(roughness)], -1))
     _png(out_dir / "textures" / "normal.png", tx.tangent_normal(ds.normal.values))

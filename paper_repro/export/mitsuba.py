@@ -9,7 +9,9 @@ folder:
 
   ``normalmap(normal_tangent) o blendbsdf(1/2: diffuse(2 a_d), blendbsdf(1/2: roughconductor(alpha_1, 2 s), roughconductor(alpha_2, 2 s)))``
 
-  = :math:`a_d/\pi` + half of each of two ``beckmann`` microfacet lobes of alphas
+  = :math:`a_d/\pi` + half of each of two ``beckmann`` microfacet lobes (``ggx`` for a result fitted
+  with the GGX lobe, ``FitConfig.lobe = "ggx"``: each lobe's GGX roughness is the same
+  :math:`\sqrt2\sigma_l`) of alphas
   :math:`\sqrt2\,c\sigma/\gamma` and :math:`\sqrt2\,c\sigma\gamma` (App. C's two widths: a
   Beckmann slope density of alpha :math:`\sqrt2 s` is a normal density of std :math:`s` in the
   half-vector plane, exactly App. C's Gaussian), each of strength ``s`` (``blendbsdf`` is convex,
@@ -74,6 +76,7 @@ from pathlib import Path
 import numpy as np
 
 from ..evaluate import relight_renderings
+from ..fit.results import fit_lobe
 from ..model.emission import MonitorEmission
 from ..model.fresnel import F0
 from ..capture.setup import SampleGrid, Setup
@@ -255,7 +258,8 @@ def write_scene(ds, out_dir, *, fresnel: str = "dielectric", view=None, light=No
 
     cond = (f'<float name="eta" value="{dielectric_eta():.9g}"/><float name="k" value="0"/>' if fresnel == "dielectric"
             else '<string name="material" value="none"/>')
-    lobe = lambda a: (f'<bsdf type="roughconductor"><string name="distribution" value="beckmann"/>{cond}'
+    dist = "ggx" if fit_lobe(ds) == "ggx" else "beckmann"  # the fit's lobe (render.relight draws both)
+    lobe = lambda a: (f'<bsdf type="roughconductor"><string name="distribution" value="{dist}"/>{cond}'
                       f'{_bitmap("alpha", f"textures/{a}.exr", filter_type)}'
                       f'{_bitmap("specular_reflectance", "textures/specular_x2.exr", filter_type)}</bsdf>')
     h = size / 2

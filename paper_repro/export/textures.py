@@ -14,7 +14,10 @@ docs/conventions.md):
 * ``alpha_beckmann.exr`` (Y): :math:`\sqrt2\,\sigma`, the Beckmann roughness of one lobe with the
   mixture's slope variance (:func:`beckmann_alpha`);
 * ``alpha_ggx.exr`` (Y): the GGX (Trowbridge-Reitz) alpha fitted to the two-Gaussian lobe
-  (:func:`ggx_alpha`; a renderer's "perceptual roughness" is its square root);
+  (:func:`ggx_alpha`; a renderer's "perceptual roughness" is its square root); of a result fitted
+  with the GGX lobe (``FitConfig.lobe = "ggx"``), the geometric mean :math:`\sqrt2\,c\sigma` of its
+  two GGX lobes' alphas :math:`\sqrt2\,c\sigma/\gamma`, :math:`\sqrt2\,c\sigma\gamma`
+  (:func:`result_ggx_alpha`; exact at :math:`\gamma = 1`);
 * ``normal.exr`` (RGB): the unit normal's x, y, z in the sample frame (z up), signed, not remapped;
 * ``normal_tangent.exr`` (RGB): the tangent-space normal map :math:`(n + 1)/2`; tangent = +x
   (along a row, towards higher columns), bitangent = +y (up the image, towards row 0): the
@@ -53,7 +56,7 @@ from pathlib import Path
 import numpy as np
 
 from ..capture.store import StoreError
-from ..fit.results import valid_map
+from ..fit.results import fit_lobe, valid_map
 
 TEXTURES = {
     "diffuse": "diffuse albedo a_d (base colour), linear RGB; Lambert BRDF a_d / pi",
@@ -169,6 +172,16 @@ def ggx_alpha(sigma, gamma) -> np.ndarray:
     return ggx_ratio(gamma) * np.asarray(sigma, np.float64)
 
 
+def result_ggx_alpha(ds) -> np.ndarray:
+    """One GGX alpha per pixel of a result (``alpha_ggx.exr``, the glTF roughness): :func:`ggx_alpha`
+    of its Gaussian lobe, or for a result fitted with the GGX lobe the geometric mean of its two GGX
+    lobes' alphas (module doc)."""
+    sigma, gamma = ds.sigma.values, ds.gamma.values
+    if fit_lobe(ds) == "ggx":
+        return beckmann_alpha(np.sqrt(np.prod(lobe_widths(sigma, gamma), axis=0)))
+    return ggx_alpha(sigma, gamma)
+
+
 def ggx_fit_error(gamma) -> np.ndarray:
     """Relative L2 distance (slope space) between the fitted GGX lobe and App. C's lobe."""
     gammas, _, err = ggx_fit_table()
@@ -193,7 +206,7 @@ def texture_maps(ds) -> dict:
         "sigma": sigma,
         "gamma": gamma,
         "alpha_beckmann": beckmann_alpha(sigma),
-        "alpha_ggx": ggx_alpha(sigma, gamma),
+        "alpha_ggx": result_ggx_alpha(ds),
         "normal": ds.normal.values,
         "normal_tangent": tangent_normal(ds.normal.values),
         "valid": valid_map(ds).astype(np.float32),

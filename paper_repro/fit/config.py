@@ -49,7 +49,8 @@ class FitConfig:
                                     its screen below their tangent plane (None: all kept;
                                     :func:`~paper_repro.fit.placements.facing`)
     ``lobe``              both      ``"app_c"``: App. C's lobe (the paper's); ``"microfacet"``: the
-                                    Beckmann microfacet lobe's moments (this project's default,
+                                    Beckmann microfacet lobe's moments (this project's default);
+                                    ``"ggx"``: two GGX lobes as eight Gaussians (this project's,
                                     :data:`paper_repro.model.SPECULAR_LOBES`)
     ====================  ========  ===============================================================
 

@@ -23,7 +23,7 @@ import xarray as xr
 from ..capture.store import SCHEMA_VERSION, StoreError, header_problems, open_validated
 from ..model import UNKNOWNS
 
-RENDER_LOBES = {"microfacet": "microfacet", "app_c": "gaussian"}
+RENDER_LOBES = {"microfacet": "microfacet", "app_c": "gaussian", "ggx": "ggx"}
 """The fit's specular lobe (``FitConfig.lobe``, :data:`paper_repro.model.SPECULAR_LOBES`) -> the
 renderer's lobe that draws its maps as the fit's model saw them (:mod:`paper_repro.render`)."""
 

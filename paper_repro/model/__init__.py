@@ -6,9 +6,9 @@ Modules, in the order the paper builds them (on the capture's geometry and patte
 - :mod:`~paper_repro.model.gaussians`    closed-form 2-D Gaussian algebra, the window as a Gaussian (Sec. 4.3, 6)
 - :mod:`~paper_repro.model.emission`     the monitor's Gaussian emission and its response (Sec. 4.2)
 - :mod:`~paper_repro.model.diffuse`      :math:`1/D^4` as three Gaussians, the affine factor (Sec. 5.1, App. B)
-- :mod:`~paper_repro.model.specular`     the two-lobe half-vector model (Sec. 5.2, App. C)
+- :mod:`~paper_repro.model.specular`     the two-lobe half-vector model (Sec. 5.2, App. C), and GGX's lobe as Gaussians
 - :mod:`~paper_repro.model.fresnel`      Schlick's approximation with :math:`F_0 = 0.06` (Sec. 5.2)
-- :mod:`~paper_repro.model.microfacet`   the Beckmann microfacet lobe's moments on the screen
+- :mod:`~paper_repro.model.microfacet`   the microfacet lobe's moments on the screen (Beckmann, GGX)
 - :mod:`~paper_repro.model.image_formation`  the predicted spectrum of every pixel, Eq. (9)-(12)
 - :mod:`~paper_repro.model.quadrature`   the same spectra by numerical integration (the check)
 - :mod:`~paper_repro.model.blocks`       fixed-size pixel blocks (one compiled shape per program)
@@ -40,6 +40,7 @@ __all__ = [
     "geometric_jacobian",
     "geometric_spectra",
     "geometry_terms",
+    "lobe_mixture",
     "lobe_strength",
     "pack",
     "precompute",

@@ -85,17 +85,29 @@ def tangent_normal(n_x: Float[Array, "..."], n_y: Float[Array, "..."]) -> Float[
     return v / jnp.linalg.norm(v, axis=-1, keepdims=True)
 
 
-SPECULAR_LOBES = {"microfacet": 1.0, "app_c": 0.0}
-"""The specular lobes the model can predict, by name, with the switch that
-:func:`paper_repro.model.microfacet.corrected_product` takes: ``"app_c"`` (0) is the paper's (App. C's
+SPECULAR_LOBES = {"microfacet": (1.0, specular.BECKMANN), "app_c": (0.0, specular.BECKMANN), "ggx": (1.0, specular.GGX)}
+"""The specular lobes the model can predict, by name: the switch that
+:func:`paper_repro.model.microfacet.corrected_product` takes and the lobe's
+:class:`~paper_repro.model.specular.LobeMixture`. ``"app_c"`` (0) is the paper's (App. C's
 normalised half-vector Gaussians, linearised onto the screen); ``"microfacet"`` (1, this project's
 default) replaces each lobe's product with :math:`N_{WE}` by the Gaussian with the moments of the
 Beckmann microfacet lobe times :math:`N_{WE}` (:mod:`paper_repro.model.microfacet`), the lobe that
-:mod:`paper_repro.render` and the exported renderer scenes draw."""
+:mod:`paper_repro.render` and the exported renderer scenes draw; ``"ggx"`` (this project's) does the
+same for App. C's pair made of two GGX lobes, eight Gaussians
+(:data:`paper_repro.model.specular.GGX`)."""
 
 
 def lobe_strength(lobe: str) -> float:
     """The switch (0 or 1) of a lobe name of :data:`SPECULAR_LOBES`; ``ValueError`` for another name."""
+    return _lobe(lobe)[0]
+
+
+def lobe_mixture(lobe: str) -> specular.LobeMixture:
+    """The :class:`~paper_repro.model.specular.LobeMixture` of a lobe name of :data:`SPECULAR_LOBES`."""
+    return _lobe(lobe)[1]
+
+
+def _lobe(lobe: str):
     if lobe not in SPECULAR_LOBES:
         raise ValueError(f"specular lobe must be one of {tuple(SPECULAR_LOBES)}, got {lobe!r}")
     return SPECULAR_LOBES[lobe]
@@ -103,13 +115,14 @@ def lobe_strength(lobe: str) -> float:
 
 class ScreenFrame(NamedTuple):
     """Capture-wide constants: screen frame T, origin t, front normal n_s, frequencies (F, 2), and the
-    specular lobe's switch (:data:`SPECULAR_LOBES`, a traced scalar)."""
+    specular lobe's switch and mixture (:data:`SPECULAR_LOBES`, traced arrays)."""
 
     T: Float[Array, "3 2"]
     t: Float[Array, "3"]
     screen_normal: Float[Array, "3"]
     omega: Float[Array, "F 2"]
     microfacet: Float[Array, ""]
+    mixture: specular.LobeMixture
 
 
 class PixelGeometry(NamedTuple):
@@ -143,7 +156,7 @@ def precompute(
     specular lobe of :data:`SPECULAR_LOBES`.
     Raises ``ValueError`` for wrong shapes, NaNs, or points behind the screen.
     """
-    strength = lobe_strength(lobe)
+    strength, mixture = _lobe(lobe)
     emission = MonitorEmission() if emission is None else emission
     omega = patterns.check_frequencies(patterns.capture_frequencies() if frequencies is None else frequencies)
     p = np.asarray(points, dtype=np.float64)
@@ -153,7 +166,8 @@ def precompute(
     if np.any(omega_o[:, 2] <= 0):
         raise ValueError("the camera must see the sample's front side (E above the sample plane)")
     dt = jnp.asarray(1.0).dtype if dtype is None else jnp.dtype(dtype)
-    frame = ScreenFrame(*(jnp.asarray(v, dtype=dt) for v in (setup.T, setup.t, setup.screen_normal, omega, strength)))
+    frame = ScreenFrame(*(jnp.asarray(v, dtype=dt) for v in (setup.T, setup.t, setup.screen_normal, omega, strength)),
+                        specular.LobeMixture(*(jnp.asarray(v, dtype=dt) for v in mixture)))
     p, x0, d, omega_o = (jnp.asarray(v, dtype=dt) for v in (p, x0, d, omega_o))
     # in blocks of pixels: one compiled program whatever the number of points
     params = jnp.asarray(emission.as_array(), dtype=dt)
@@ -198,7 +212,7 @@ def specular_transform_params(q, pixels: PixelGeometry, frame: ScreenFrame):
     Each transform is :math:`\exp(\ell_l - \frac12\omega^\top S_l\omega - i\omega^\top m_l)` with
     :math:`\ell_l = \log(2\pi c_l\sqrt{\det S_l})`, kept in log form so that far-off lobes
     underflow gracefully. ``q`` = (log sigma, log(gamma - 1), n_x, n_y), shape (..., 4).
-    Returns ``ell`` (..., 2), ``m`` (..., 2, 2), ``S`` (..., 2, 2, 2) and ``hits`` (...)
+    Returns ``ell`` (..., K), ``m`` (..., K, 2), ``S`` (..., K, 2, 2) and ``hits`` (...)
     (False where the mirror ray misses the screen plane; the lobe is then dropped). A lobe whose
     product is not finite (a mirror ray that meets the screen plane nearly edge-on, as a normal
     tilted away from a turned screen gives) is dropped too: ``ell`` far below any value, so
@@ -206,12 +220,13 @@ def specular_transform_params(q, pixels: PixelGeometry, frame: ScreenFrame):
     """
     n = tangent_normal(q[..., 2], q[..., 3])
     sigma, gamma = jnp.exp(q[..., 0]), 1.0 + jnp.exp(q[..., 1])
-    lobes, hits = specular.screen_lobes(pixels.p, n, pixels.omega_o, sigma, gamma, frame.T, frame.t, frame.screen_normal)
+    lobes, hits = specular.screen_lobes(pixels.p, n, pixels.omega_o, sigma, gamma, frame.T, frame.t, frame.screen_normal,
+                                        frame.mixture)
     log_c, m, S = G.log_product(lobes, G.expand(pixels.we))
-    widths = jnp.stack(specular.kurtosis_widths(sigma, gamma), axis=-1)
+    widths = specular.component_widths(sigma, gamma, frame.mixture)
     lobe = lambda v: v[..., None, :]
     log_c, m, S = microfacet.corrected_product(log_c, m, S, lobes, lobe(pixels.p), lobe(n), lobe(pixels.omega_o), widths,
-                                               frame.T, frame.t, frame.screen_normal, frame.microfacet)
+                                               frame.T, frame.t, frame.screen_normal, frame.microfacet, frame.mixture)
     ell = jnp.log(2 * jnp.pi) + log_c + 0.5 * jnp.log(G.det2(S))  # log of the transform at 0
     ok = jnp.isfinite(ell) & jnp.isfinite(m).all(-1) & jnp.isfinite(S).all((-2, -1))
     eye = jnp.eye(2, dtype=S.dtype)
@@ -223,7 +238,7 @@ DROPPED = -1e4
 
 
 def _lobe_transforms(ell, m, S, hits, omega):
-    """Per-lobe transforms exp(ell - w^T S w / 2 - i w.m), (..., 2, F); zero where ``hits`` is False."""
+    """Per-lobe transforms exp(ell - w^T S w / 2 - i w.m), (..., K, F); zero where ``hits`` is False."""
     wx, wy = omega[:, 0], omega[:, 1]
     spread = wx**2 * S[..., None, 0, 0] + 2 * wx * wy * S[..., None, 0, 1] + wy**2 * S[..., None, 1, 1]
     phase = wx * m[..., None, 0] + wy * m[..., None, 1]
@@ -282,14 +297,14 @@ def _geometric_jacobian(theta, pre: Precomputed) -> GeometricJacobian:
     d_params, (ell, m, S, hits) = jax.vmap(jax.jacfwd(params, has_aux=True))(q, pre.pixels)
     # a lobe that meets the screen plane nearly edge-on can have a finite value but no finite
     # derivative (a square root at 0): there the step is left to the other unknowns
-    d_ell, d_m, d_S = (jnp.where(jnp.isfinite(d), d, 0.0) for d in d_params)  # (P,2,4), (P,2,2,4), (P,2,2,2,4)
+    d_ell, d_m, d_S = (jnp.where(jnp.isfinite(d), d, 0.0) for d in d_params)  # (P,K,4), (P,K,2,4), (P,K,2,2,4)
     wx, wy = omega[:, 0], omega[:, 1]
-    lobe = _lobe_transforms(ell, m, S, hits, omega)  # (P, 2, F)
+    lobe = _lobe_transforms(ell, m, S, hits, omega)  # (P, K, F)
 
     def quad(A):  # w^T A w for a (..., 2, 2, U) array of matrices, -> (..., F, U)
         return wx[:, None] ** 2 * A[..., None, 0, 0, :] + (2 * wx * wy)[:, None] * A[..., None, 0, 1, :] + wy[:, None] ** 2 * A[..., None, 1, 1, :]
 
-    d_phase = wx[:, None] * d_m[..., None, 0, :] + wy[:, None] * d_m[..., None, 1, :]  # (P, 2, F, 4)
+    d_phase = wx[:, None] * d_m[..., None, 0, :] + wy[:, None] * d_m[..., None, 1, :]  # (P, K, F, 4)
     d_log = (d_ell[:, :, None, :] - 0.5 * quad(d_S)) - 1j * d_phase
     Ssp = lobe.sum(axis=1)
     dS = (lobe[..., None] * d_log).sum(axis=1)
@@ -337,7 +352,8 @@ def primal_terms(x, theta, p, setup: Setup, emission: MonitorEmission | None = N
     (``p`` (3,), ``theta`` (10,)), *without* albedos (Fig. 5):
 
     ``diffuse`` (..., 3): :math:`A(x) N_{D,k}(x) N_W(x) N_E(x)` for k = 1..3, and
-    ``specular`` (..., 2): :math:`N_{S,l}(x) N_W(x) N_E(x)` for l = 1, 2 (zero where the mirror ray misses).
+    ``specular`` (..., K): :math:`N_{S,l}(x) N_W(x) N_E(x)` for the lobe's K Gaussians (App. C's pair:
+    l = 1, 2; zero where the mirror ray misses).
     Every factor is evaluated from its definition (App. B, App. C, Sec. 4.2-4.3), with no Fourier
     algebra; ``lobe`` names the specular lobe (:data:`SPECULAR_LOBES`). Traceable: ``jit`` it with
     ``setup``, ``emission`` and ``lobe`` static.
@@ -355,13 +371,15 @@ def primal_terms(x, theta, p, setup: Setup, emission: MonitorEmission | None = N
     A = x @ a + b
     we = jnp.exp(-0.5 * (x[..., 0] ** 2 + (setup.aspect * x[..., 1]) ** 2)) * emission.radiance(x, x0, d)
     ND = G.evaluate(diffuse.inverse_distance4(x0, d), x[..., None, :])  # (..., 3)
-    lobes, hits = specular.screen_lobes(p, n, omega_o, sigma, gamma, T, t, ns)
-    NS = G.evaluate(lobes, x[..., None, :])  # (..., 2)
-    if lobe_strength(lobe):  # the microfacet lobe's moments times N_WE (paper_repro.model.microfacet)
+    strength, mixture = _lobe(lobe)
+    mixture = specular.LobeMixture(*(jnp.asarray(v, dtype=dt) for v in mixture))
+    lobes, hits = specular.screen_lobes(p, n, omega_o, sigma, gamma, T, t, ns, mixture)
+    NS = G.evaluate(lobes, x[..., None, :])  # (..., K)
+    if strength:  # the microfacet lobe's moments times N_WE (paper_repro.model.microfacet)
         we_g = G.product(G.window_gaussian(setup.aspect), emission.gaussian(x0, d))
         log_c, m, S = G.log_product(lobes, G.expand(we_g))
-        widths = jnp.stack(specular.kurtosis_widths(sigma, gamma), axis=-1)
-        log_c2, m2, S2 = microfacet.corrected_product(log_c, m, S, lobes, p, n, omega_o, widths, T, t, ns, 1.0)
+        widths = specular.component_widths(sigma, gamma, mixture)
+        log_c2, m2, S2 = microfacet.corrected_product(log_c, m, S, lobes, p, n, omega_o, widths, T, t, ns, 1.0, mixture)
         # the corrected product lobe x N_WE, divided by N_WE (multiplied back below)
         NS = G.evaluate(G.Gaussian(jnp.exp(log_c2), m2, S2), x[..., None, :]) / G.evaluate(we_g, x)[..., None]
     NS = jnp.where(hits, NS, 0.0)

@@ -29,6 +29,11 @@ keeps the closed-form transform of Eq. 11; :math:`R > 0`, so the covariance stay
 definite. Smith's :math:`G_1` for Beckmann is Walter et al. 2007's rational approximation (their
 Eq. 27) at roughness :math:`m_l = \sqrt2\sigma_l` per lobe; :math:`F` is Schlick's with
 :math:`F_0 = 0.06` (:mod:`paper_repro.model.fresnel`).
+
+**GGX** (:data:`paper_repro.model.specular.GGX`). Each of the four Gaussians that stand for a GGX
+lobe of roughness :math:`\alpha_l` is corrected alike, its :math:`D` the Gaussian's density over the
+half-vector plane and its shadowing GGX's exact Smith term at :math:`\alpha_l` (Walter et al. 2007,
+Eq. 34): :class:`~paper_repro.model.specular.LobeMixture` says which, per lobe.
 """
 
 from __future__ import annotations
@@ -37,7 +42,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import fresnel, gaussians as G
+from . import fresnel, gaussians as G, specular
 
 MOMENT_ORDER = 3
 """Gauss-Hermite nodes per axis of :func:`corrected_product`'s moments (this project's setting)."""
@@ -58,21 +63,41 @@ def smith_g1(cos_v, m):
     return jnp.where(a < 1.6, g, 1.0)
 
 
-def factor(cos_i, cos_o, cos_d, cos_h, m):
+def smith_g1_ggx(cos_v, alpha):
+    r"""Smith's masking :math:`G_1` of a GGX surface of roughness ``alpha`` for a direction at cosine
+    ``cos_v`` to the normal, exact: Walter et al. 2007, Eq. 34,
+    :math:`G_1 = 2/(1 + \sqrt{1 + \alpha^2\tan^2\theta_v})`.
+
+    >>> float(smith_g1_ggx(1.0, 0.1)), round(float(smith_g1_ggx(0.2, 0.5)), 4)
+    (1.0, 0.6963)
+    """
+    cos_v = jnp.clip(jnp.asarray(cos_v), 1e-6, 1.0)
+    tan2 = (1.0 - cos_v**2) / cos_v**2
+    return 2.0 / (1.0 + jnp.sqrt(1.0 + alpha**2 * tan2))
+
+
+def shadowing(cos_i, cos_o, roughness, ggx):
+    r"""Smith's :math:`G = G_1(\cos_i)G_1(\cos_o)` at ``roughness``: GGX's (:func:`smith_g1_ggx`)
+    where ``ggx`` is 1, Beckmann's (:func:`smith_g1`) where 0 (traced: one program for both)."""
+    beckmann = smith_g1(cos_i, roughness) * smith_g1(cos_o, roughness)
+    return jnp.where(ggx > 0, smith_g1_ggx(cos_i, roughness) * smith_g1_ggx(cos_o, roughness), beckmann)
+
+
+def factor(cos_i, cos_o, cos_d, cos_h, m, ggx=0.0):
     r""":math:`M` without its Fresnel ratio (module doc): :math:`G_1(\cos_i)G_1(\cos_o)\,
     \cos_d / (\cos_h \cos_o)`, with :math:`\cos_d = \omega_i^\top h`, :math:`\cos_h = n^\top h`; what
-    turns App. C's normalised half-vector density into a Beckmann microfacet lobe (1 at the mirror
-    point of an unshadowed lobe).
+    turns App. C's normalised half-vector density into a microfacet lobe (1 at the mirror point of an
+    unshadowed lobe); Smith's term Beckmann's at roughness ``m``, or GGX's (``ggx`` 1, :func:`shadowing`).
 
     >>> float(factor(0.8, 0.8, 0.8, 1.0, 0.05))
     1.0
     """
-    return smith_g1(cos_i, m) * smith_g1(cos_o, m) * cos_d / (cos_h * cos_o)
+    return shadowing(cos_i, cos_o, m, ggx) * cos_d / (cos_h * cos_o)
 
 
-def log_lobe(x, p, n, omega_o, sigma_l, T, t, screen_normal):
+def log_lobe(x, p, n, omega_o, sigma_l, T, t, screen_normal, roughness=None, ggx=0.0):
     r""":math:`\log E(x)` of one microfacet lobe of width ``sigma_l`` (module doc) at screen points ``x``
-    (..., 2): the Beckmann lobe's reflected fraction per unit screen area, per unit lobe albedo and
+    (..., 2): the lobe's reflected fraction per unit screen area, per unit lobe albedo and
     relative to Schlick's factor at the mirror configuration,
 
     .. math::  E = \frac{D\,G\,F(\omega_i^\top h)}{4\,(n^\top\omega_o)\,F(n^\top\omega_o)}\,\frac{d}{|X - p|^3},
@@ -80,7 +105,8 @@ def log_lobe(x, p, n, omega_o, sigma_l, T, t, screen_normal):
 
     :math:`d/|X-p|^3` turning screen area into solid angle (:math:`d` the point's distance to the
     screen plane). ``p``, ``n``, ``omega_o`` (..., 3) broadcast against ``x``; ``T`` (3, 2), ``t``,
-    ``screen_normal`` (3,) the screen frame."""
+    ``screen_normal`` (3,) the screen frame; Smith's term at ``roughness`` (default
+    :math:`\sqrt2\sigma_l`, the Beckmann lobe's), GGX's where ``ggx`` is 1 (:func:`shadowing`)."""
     # written per component (no size-3 trailing axes), one logarithm per point
     x0, x1 = x[..., 0], x[..., 1]
     v = [x0 * T[c, 0] + x1 * T[c, 1] + (t[c] - p[..., c]) for c in range(3)]
@@ -93,29 +119,30 @@ def log_lobe(x, p, n, omega_o, sigma_l, T, t, screen_normal):
     cos_d = 0.5 * jnp.sqrt(H2)  # w_i . h = |H| / 2
     cos_i = jnp.maximum((v[0] * n[..., 0] + v[1] * n[..., 1] + v[2] * n[..., 2]) * inv_D, 1e-6)
     cos_o = jnp.clip(jnp.sum(n * omega_o, axis=-1), 1e-6, 1.0)
-    m = jnp.sqrt(2.0) * sigma_l
+    m = jnp.sqrt(2.0) * sigma_l if roughness is None else roughness
     d = jnp.sum((p - t) * screen_normal, axis=-1)
     # D = N(y; 0, s^2) / cos_h^4 with cos_h^2 = Hn^2 / H2; d / |X - p|^3 = d inv_D^3
-    pre = (smith_g1(cos_i, m) * smith_g1(cos_o, m) * fresnel.schlick(cos_d) / (4.0 * cos_o * fresnel.schlick(cos_o))
+    pre = (shadowing(cos_i, cos_o, m, ggx) * fresnel.schlick(cos_d) / (4.0 * cos_o * fresnel.schlick(cos_o))
            * d * inv_D**3 * (H2 / Hn**2) ** 2 / (2.0 * jnp.pi * sigma_l**2))
     return -0.5 * t2 / sigma_l**2 + jnp.log(pre)
 
 
 def corrected_product(log_c, m, S, lobes: G.Gaussian, p, n, omega_o, sigma_l, T, t, screen_normal, strength,
-                      order: int = MOMENT_ORDER):
-    r"""The product :math:`N_{S,l}N_{WE}` = ``(log_c, m, S)`` (batch (..., 2), from
+                      mixture: specular.LobeMixture = specular.BECKMANN, order: int = MOMENT_ORDER):
+    r"""The product :math:`N_{S,l}N_{WE}` = ``(log_c, m, S)`` (batch (..., K), from
     :func:`paper_repro.model.gaussians.log_product`) with App. C's lobe ``lobes`` replaced by the
     microfacet lobe (module doc): the Gaussian ``(log_c', m', S')`` with the integral, mean and
     covariance of :math:`R\,N_{S,l}N_{WE}`, by Gauss-Hermite quadrature of ``order`` x ``order`` nodes
     along the product's axes.
 
-    ``p``, ``n``, ``omega_o`` broadcast against the lobes' batch; ``sigma_l`` (..., 2) the lobes'
-    widths; ``strength`` (traced scalar): 0 returns the product unchanged, 1 corrected."""
-    return jax.lax.cond(strength > 0, lambda: _moments(log_c, m, S, lobes, p, n, omega_o, sigma_l, T, t, screen_normal, order),
+    ``p``, ``n``, ``omega_o`` broadcast against the lobes' batch; ``sigma_l`` (..., K) the lobes'
+    widths; ``mixture`` their weights and shadowing (:class:`~paper_repro.model.specular.LobeMixture`);
+    ``strength`` (traced scalar): 0 returns the product unchanged, 1 corrected."""
+    return jax.lax.cond(strength > 0, lambda: _moments(log_c, m, S, lobes, p, n, omega_o, sigma_l, T, t, screen_normal, mixture, order),
                         lambda: (log_c, m, S))
 
 
-def _moments(log_c, m, S, lobes, p, n, omega_o, sigma_l, T, t, screen_normal, order):
+def _moments(log_c, m, S, lobes, p, n, omega_o, sigma_l, T, t, screen_normal, mixture, order):
     u, w = np.polynomial.hermite_e.hermegauss(order)
     U = np.stack(np.meshgrid(u, u, indexing="ij"), -1).reshape(-1, 2).astype(np.float64)
     W = np.outer(w, w).reshape(-1) / np.sum(w) ** 2
@@ -123,7 +150,9 @@ def _moments(log_c, m, S, lobes, p, n, omega_o, sigma_l, T, t, screen_normal, or
     X = m[..., None, :] + jnp.einsum("...ij,kj->...ki", L, jnp.asarray(U, m.dtype))  # (..., K, 2)
     expand = lambda v: jnp.asarray(v)[..., None, :]
     lob_k = G.Gaussian(lobes.c[..., None], expand(lobes.m), lobes.S[..., None, :, :])
-    log_rk = (log_lobe(X, expand(p), expand(n), expand(omega_o), sigma_l[..., None], T, t, screen_normal) + jnp.log(0.5)
+    weight, shadow = (jnp.asarray(v, m.dtype)[:, None] for v in (mixture.weight, mixture.shadow))  # (K, 1)
+    log_rk = (log_lobe(X, expand(p), expand(n), expand(omega_o), sigma_l[..., None], T, t, screen_normal,
+                       shadow * sigma_l[..., None], mixture.ggx) + jnp.log(weight)
               - (jnp.log(lob_k.c) - 0.5 * G.quad2(G.inv2(lob_k.S), X - lob_k.m)))
     shift = jnp.max(log_rk, axis=-1, keepdims=True)  # weights relative to the largest: no overflow
     rk = jnp.exp(log_rk - shift) * jnp.asarray(W, m.dtype)

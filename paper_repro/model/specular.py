@@ -25,6 +25,18 @@ linearised (App. C): with :math:`D^*` the distance to :math:`X(x^*)`,
 map each lobe stays a *normalised* Gaussian on the screen, mean :math:`x^*`, covariance
 :math:`\sigma_l^2 (J^\top J)^{-1}`, weight 1/2: the specular albedo :math:`a_s` is the fraction
 of the incident light in the lobe (docs/conventions.md).
+
+**Lobe mixtures** (:class:`LobeMixture`). The pair above is one case of a lobe made of :math:`K`
+normalised Gaussians of widths :math:`\sigma_k = c\sigma\gamma^{e_k} r_k` and weights
+:math:`w_k` (:func:`component_widths`): App. C's pair is :math:`e = (-1, 1)`, :math:`r = (1, 1)`,
+:math:`w = (\frac12, \frac12)` (:data:`BECKMANN`). This project's GGX lobe (:data:`GGX`) makes each
+of the pair's two lobes a Trowbridge-Reitz (GGX) lobe of roughness :math:`\alpha_l = \sqrt2\sigma_l`
+(the simulator's convention, :mod:`paper_repro.simulate.brdf`), whose slope density
+:math:`g_\alpha(y) = 1/(\pi\alpha^2(1 + |y|^2/\alpha^2)^2)` (Walter et al. 2007, Eq. 33 over the
+half-vector plane) has no variance and no Gaussian transform; it is replaced by the four Gaussians
+:data:`GGX_SCALES`, :data:`GGX_WEIGHTS` of widths :math:`\rho_j\alpha` closest to it in the
+:math:`L^1` norm over the plane (0.0193, against 0.36 for the best single Gaussian), so that the
+lobe keeps the closed-form transforms of Eq. 11.
 """
 
 from __future__ import annotations
@@ -33,8 +45,57 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from typing import NamedTuple
+
 from . import gaussians as G
 from ._checks import require
+
+
+class LobeMixture(NamedTuple):
+    r"""A specular lobe as :math:`K` normalised Gaussians in the half-vector plane (module doc):
+    component :math:`k` has width :math:`c\sigma\gamma^{e_k} r_k` (``exponent`` :math:`e_k`,
+    ``scale`` :math:`r_k`), weight ``weight`` :math:`w_k` (they sum to 1) and Smith shadowing of
+    roughness ``shadow`` :math:`\times` its width, Beckmann's (``ggx`` 0) or GGX's (``ggx`` 1)
+    (:func:`paper_repro.model.microfacet.smith_g1`). Arrays of shape (K,) and a scalar: a JAX
+    pytree, so that one compiled program serves every mixture of the same :math:`K`."""
+
+    exponent: np.ndarray
+    scale: np.ndarray
+    weight: np.ndarray
+    shadow: np.ndarray
+    ggx: np.ndarray
+
+
+GGX_SCALES = (0.4424, 0.7974, 1.5832, 3.9173)
+r"""Widths :math:`\rho_j` (in units of :math:`\alpha`) of the four Gaussians closest in :math:`L^1` to
+GGX's slope density of roughness :math:`\alpha` (module doc; this project's fit, Nelder-Mead on the
+radial density; ``tests/model/test_specular.py`` measures the distance)."""
+
+GGX_WEIGHTS = (0.2270, 0.4480, 0.2514, 0.0736)
+"""Weights of the four Gaussians of :data:`GGX_SCALES` (they sum to 1)."""
+
+BECKMANN = LobeMixture(np.array([-1.0, 1.0]), np.ones(2), np.full(2, 0.5), np.full(2, np.sqrt(2.0)), np.array(0.0))
+r"""App. C's pair: two Gaussians :math:`c\sigma/\gamma`, :math:`c\sigma\gamma` of weight 1/2, each a
+Beckmann lobe of roughness :math:`\sqrt2\sigma_l` (:mod:`paper_repro.model.microfacet`)."""
+
+GGX = LobeMixture(np.repeat([-1.0, 1.0], 4), np.tile(np.sqrt(2.0) * np.array(GGX_SCALES), 2),
+                  np.tile(0.5 * np.array(GGX_WEIGHTS), 2), np.tile(1.0 / np.array(GGX_SCALES), 2), np.array(1.0))
+r"""App. C's pair with each lobe a GGX lobe of roughness :math:`\alpha_l = \sqrt2\sigma_l` drawn as
+the four Gaussians of :data:`GGX_SCALES` (widths :math:`\sqrt2\rho_j\sigma_l`), shadowed by GGX's
+Smith term at :math:`\alpha_l`: eight Gaussians (module doc)."""
+
+
+def component_widths(sigma, gamma, mixture: LobeMixture = BECKMANN):
+    r"""Widths :math:`c\sigma\gamma^{e_k} r_k` (..., K) of a :class:`LobeMixture`'s Gaussians;
+    :data:`BECKMANN`'s are :func:`kurtosis_widths`.
+
+    >>> [round(float(v), 4) for v in component_widths(0.1, 1.0, GGX)[:4]]
+    [0.0626, 0.1128, 0.2239, 0.554]
+    """
+    s1, s2 = kurtosis_widths(sigma, gamma)
+    xp = jnp if isinstance(s1, jax.Array) else np
+    e, r = (xp.asarray(v, dtype=s1.dtype) for v in (mixture.exponent, mixture.scale))
+    return xp.where(e < 0, s1[..., None], s2[..., None]) * r
 
 
 def kurtosis_widths(sigma, gamma):
@@ -84,20 +145,21 @@ def screen_metric(n, omega_o, r, D, T):
     return k2[..., None, None] * Q
 
 
-def screen_lobes(p, n, omega_o, sigma, gamma, T, t, screen_normal) -> tuple[G.Gaussian, jnp.ndarray]:
-    r"""The two specular Gaussians :math:`N_{S,l}(x; p, E, \sigma, \gamma, n)` on the screen (App. C).
+def screen_lobes(p, n, omega_o, sigma, gamma, T, t, screen_normal,
+                 mixture: LobeMixture = BECKMANN) -> tuple[G.Gaussian, jnp.ndarray]:
+    r"""The specular Gaussians :math:`N_{S,l}(x; p, E, \sigma, \gamma, n)` on the screen (App. C).
 
     ``p``, ``n``, ``omega_o``: (..., 3) (unit ``n`` and view direction); ``sigma``, ``gamma``: (...).
-    Returns the lobes with batch shape (..., 2) (weight 1/2 each, mean :math:`x^*`, covariance
-    :math:`\sigma_l^2 (J^\top J)^{-1}`) and the boolean ``hits`` of :func:`mirror_point`.
+    Returns the lobes with batch shape (..., K) (App. C's pair: K = 2, weight 1/2 each; ``mixture``'s
+    weights :math:`w_k`), mean :math:`x^*`, covariance :math:`\sigma_k^2 (J^\top J)^{-1}`, and the
+    boolean ``hits`` of :func:`mirror_point`.
     """
-    s1, s2 = kurtosis_widths(sigma, gamma)
     xs, D, r, hits = mirror_point(p, n, omega_o, T, t, screen_normal)
     JtJ_inv = G.inv2(screen_metric(n, omega_o, r, D, T))
-    var = jnp.stack([s1, s2], axis=-1) ** 2  # (..., 2)
+    var = component_widths(jnp.asarray(sigma), jnp.asarray(gamma), mixture) ** 2  # (..., K)
     S = var[..., None, None] * JtJ_inv[..., None, :, :]
     m = jnp.broadcast_to(xs[..., None, :], var.shape + (2,))
-    return G.normalized(m, S, 0.5), hits
+    return G.normalized(m, S, jnp.asarray(mixture.weight, var.dtype)), hits
 
 
 def half_vector_coordinates(x, p, n, omega_o, T, t, B):

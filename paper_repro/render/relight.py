@@ -30,6 +30,10 @@ each :math:`g` a *normalised* density over :math:`\Pi_{p,n}`, so that, exactly a
 (n^\top\omega_o)}` with :math:`D` Beckmann of roughness :math:`\sqrt2\sigma_l` per lobe: the lobe
 the fit's default model approximates (:data:`paper_repro.model.SPECULAR_LOBES`) and the one
 renderers draw from the exported maps (:mod:`paper_repro.export`).
+``lobe="ggx"`` (this project's): each of the two lobes a GGX lobe of roughness
+:math:`\alpha_l = \sqrt2\sigma_l`, drawn as the model draws it (:data:`paper_repro.model.specular.GGX`:
+four Gaussians per lobe, each with GGX's Smith shadowing at :math:`\alpha_l` and the half-vector
+factor), the lobe of the ``"ggx"`` fit and of the exported scenes' ``ggx`` distribution.
 ``lobe="blinn"`` (the paper's renderings, Sec. 5.2-5.3): the Blinn lobe
 :math:`g_\sigma(y) = \frac{\alpha - 2}{2\pi}(n^\top h)^\alpha`, :math:`\alpha = \sigma^{-2}`
 (:func:`paper_repro.model.specular.blinn_exponent`), normalised over the plane; :math:`(n^\top h)^\alpha
@@ -41,7 +45,15 @@ lobe before its linearisation onto the screen (App. C; what the ``"app_c"`` mode
 restores it at every incident direction of the new geometry (Sec. 5.3); ``fresnel="capture"``
 freezes it at its capture value :math:`F(n^\top\omega_o^{cap})` (what the fit observed at the
 mirror configuration: Fig. 10, "without Fresnel"); ``fresnel=False`` leaves :math:`a_s` as it is
-(the normal-incidence strength, :math:`F/F_0 = 1`).
+(the normal-incidence strength, :math:`F/F_0 = 1`). ``fresnel="conductor"`` (this project's, for a
+sample its user knows to be a metal): Schlick's curve with a coloured :math:`F_0` per pixel, the
+metallic convention of real-time renderers (:math:`F_0` = the specular colour; Schlick 1994), chosen so
+that the curve meets the observed strength at the capture geometry,
+:math:`F_0 + (1 - F_0)(1 - \cos\theta_{cap})^5 = a_{obs}` (:math:`a_{obs}` = ``a_s`` times
+Schlick's factor at :math:`F_0 = 0.06` there, :func:`paper_repro.model.fresnel.restore`): the capture
+view renders what the fit saw, and a metal's reflectance, already near 1, barely rises towards
+grazing (a dielectric's rises up to :math:`1/F_0`). Schlick's curve is linear in :math:`F_0`, so the
+lobes are integrated against its two parts and weighed per channel.
 
 **Units.** The output is radiance in the units of the screen's full-white radiance at the
 emission peak (:math:`c_E`, 1 by default): the same scale as the model's predictions
@@ -83,6 +95,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from functools import partial
 from typing import Mapping
 
 import jax
@@ -97,7 +110,7 @@ from .lights import Disk, Quadrature, ScreenImage, as_light, footprint_stats, li
 MAP_NAMES = ("a_d", "a_s", "sigma", "gamma", "normal")
 """Keys of the maps :func:`render_maps` takes (also the order of a 5-tuple, :func:`paper_repro.model.unpack`'s)."""
 
-LOBES = ("microfacet", "blinn", "gaussian")
+LOBES = ("microfacet", "ggx", "blinn", "gaussian")
 """The specular lobes :func:`render_maps` draws (module doc)."""
 
 BLINN_MAX_SIGMA = 0.5
@@ -109,7 +122,7 @@ BLINN_MAX_SIGMA = 0.5
 
 def _density(t2, s, lobe: str):
     """Half-vector-plane density g_s(y) (per unit y-area) at |y|^2 = ``t2`` (see module doc)."""
-    if lobe in ("gaussian", "microfacet"):
+    if lobe in ("gaussian", "microfacet", "ggx"):
         return jnp.exp(-0.5 * t2 / s**2) / (2 * jnp.pi * s**2)
     s = jnp.minimum(s, BLINN_MAX_SIGMA)
     alpha = s**-2.0
@@ -154,21 +167,44 @@ def _mirror_jacobian(p, n, frame):
     return xs, jac, ok & (jnp.dot(n, wo) > 0)
 
 
-def _lobe_screen_std(p, n, sigma, gamma, frame):
-    """(x*, largest screen std of each lobe (2,), hits) through the linearised map (App. C)."""
+def _mixture(lobe: str) -> specular.LobeMixture:
+    """The lobe's Gaussians: the GGX pair's eight for ``"ggx"``, App. C's pair for the others."""
+    return specular.GGX if lobe == "ggx" else specular.BECKMANN
+
+
+def _lobe_screen_std(p, n, sigma, gamma, frame, lobe):
+    """(x*, largest screen std of each lobe (K,), hits) through the linearised map (App. C)."""
     xs, J, ok = _mirror_jacobian(p, n, frame)
     M = J @ J.T
     tr, det = M[0, 0] + M[1, 1], M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
     lam = tr / 2 + jnp.sqrt(jnp.maximum(tr**2 / 4 - det, 0.0))
-    return xs, jnp.stack(specular.kurtosis_widths(sigma, gamma), -1) * jnp.sqrt(lam), ok
+    return xs, specular.component_widths(sigma, gamma, _mixture(lobe)) * jnp.sqrt(lam), ok
 
 
 def _fresnel_factor(cos_d, fcap, mode):
+    r"""The Fresnel terms (..., J) whose lobe integrals the specular albedo's coefficients
+    (:func:`_fresnel_coefficients`) weigh: Schlick's ratio, the capture's, 1, or for a conductor
+    Schlick's two parts :math:`1 - (1 - \cos)^5` and :math:`(1 - \cos)^5` (linear in :math:`F_0`)."""
     if mode == "true":
-        return fresnel_mod.schlick(cos_d) / fresnel_mod.F0
+        return (fresnel_mod.schlick(cos_d) / fresnel_mod.F0)[..., None]
     if mode == "capture":
-        return fcap
-    return jnp.ones_like(cos_d)
+        return jnp.broadcast_to(fcap, jnp.shape(cos_d))[..., None]
+    if mode == "conductor":
+        k = (1.0 - jnp.clip(cos_d, 0.0, 1.0)) ** 5
+        return jnp.stack([1.0 - k, k], -1)
+    return jnp.ones_like(cos_d)[..., None]
+
+
+def _fresnel_coefficients(a_s, cos_cap, mode: str) -> np.ndarray:
+    r"""(P, J, 3) coefficients of :func:`_fresnel_factor`'s terms: ``a_s``, or for a conductor Schlick's
+    :math:`F_0` and 1, :math:`F_0` solved so that Schlick's curve meets the observed strength at the
+    capture geometry, :math:`F_0 + (1 - F_0)(1 - \cos\theta_{cap})^5 = a_{obs}` (module doc)."""
+    if mode != "conductor":
+        return a_s[:, None, :]
+    a_obs = np.asarray(fresnel_mod.restore(a_s, cos_cap[:, None]))
+    k = (1.0 - np.clip(cos_cap, 0.0, 1.0))[:, None] ** 5
+    f0 = np.clip((a_obs - k) / (1.0 - k), 0.0, 1.0)
+    return np.stack([f0, np.ones_like(f0)], 1)
 
 
 def _screen_terms(nodes, w, p, n, frame, em):
@@ -183,7 +219,7 @@ def _screen_terms(nodes, w, p, n, frame, em):
     return geom, wi, cos_i, wo
 
 
-def _lobes_on_screen(wi, cos_i, wo, n, sigmas, weights, fcap, lobe, fresnel):
+def _lobes_on_screen(wi, cos_i, wo, n, sigmas, weights, roughness, fcap, lobe, fresnel):
     """The mixture lobe's f_s cos(theta_i) at screen nodes (per unit solid angle, unit albedo):
     sum_l weights[l] g_l(y) F/F0 / (4 (w_i.h) (n.h)^3) (module doc), zero below the horizon."""
     H = [wi[c] + wo[c] for c in range(3)]
@@ -196,34 +232,39 @@ def _lobes_on_screen(wi, cos_i, wo, n, sigmas, weights, fcap, lobe, fresnel):
     cos_o = jnp.dot(n, wo)
     ok = (cos_i > 0) & (Hn > 0) & (cos_o > 0)
     cos_h = Hn_c / Hlen
-    g = sum(weights[l] * _density(t2, sigmas[l], lobe) * _microfacet_factor(lobe, cos_i, cos_o, cos_d, cos_h, sigmas[l])
+    g = sum(weights[l] * _density(t2, sigmas[l], lobe) * _microfacet_factor(lobe, cos_i, cos_o, cos_d, cos_h, roughness[l])
             for l in range(len(sigmas)))
-    return jnp.where(ok, g * jac * _fresnel_factor(cos_d, fcap, fresnel), 0.0)
+    return jnp.where(ok[..., None], (g * jac)[..., None] * _fresnel_factor(cos_d, fcap, fresnel), 0.0)  # (M, J)
 
 
-def _microfacet_factor(lobe: str, cos_i, cos_o, cos_d, cos_h, s):
-    """For ``lobe="microfacet"``, :func:`paper_repro.model.microfacet.factor` at roughness sqrt(2) s (Smith
-    shadowing and the half-vector terms that make the Gaussian density a Beckmann lobe); else 1."""
-    if lobe != "microfacet":
+def _microfacet_factor(lobe: str, cos_i, cos_o, cos_d, cos_h, roughness):
+    """For ``lobe="microfacet"`` and ``"ggx"``, :func:`paper_repro.model.microfacet.factor` at the
+    Gaussian's Smith ``roughness`` (the shadowing and the half-vector terms that make the Gaussian
+    density a microfacet lobe: Beckmann's, or GGX's for ``"ggx"``); else 1."""
+    if lobe not in ("microfacet", "ggx"):
         return 1.0
     clip = lambda c: jnp.maximum(c, 1e-6)
-    return microfacet.factor(clip(cos_i), clip(cos_o), clip(cos_d), clip(cos_h), jnp.sqrt(2.0) * s)
+    return microfacet.factor(clip(cos_i), clip(cos_o), clip(cos_d), clip(cos_h), roughness, float(lobe == "ggx"))
 
 
-def _pixel(a_d, a_s, sigma, gamma, n, fcap, area, p, frame, em, nodes, w, rgb, *, lobe, fresnel, do_area_spec):
+def _pixel(a_d, coef, sigma, gamma, n, fcap, area, p, frame, em, nodes, w, rgb, *, lobe, fresnel, do_area_spec):
     """Smooth part of one pixel over the light's nodes, Eq. (1) in screen area: Lambert (3,) and
-    the lobes flagged in ``area`` (2,) (weight 1/2 each, times ``a_s``) (3,)."""
+    the lobes flagged in ``area`` (K,) (the mixture's weights, times the Fresnel terms'
+    coefficients ``coef`` (J, 3), :func:`_fresnel_coefficients`) (3,)."""
     geom, wi, cos_i, wo = _screen_terms(nodes, w, p, n, frame, em)
     lit = geom[:, None] * rgb  # (M, 3)
     dif = jnp.sum(jnp.maximum(cos_i, 0.0)[:, None] * lit, 0) / jnp.pi * a_d
     if not do_area_spec:
         return dif, jnp.zeros(3, p.dtype)
-    sig_l = jnp.stack(specular.kurtosis_widths(sigma, gamma), -1)
-    val = _lobes_on_screen(wi, cos_i, wo, n, (sig_l[0], sig_l[1]), (0.5 * area[0], 0.5 * area[1]), fcap, lobe, fresnel)
-    return dif, jnp.sum(val[:, None] * lit, 0) * a_s
+    mix = _mixture(lobe)
+    sig_l = specular.component_widths(sigma, gamma, mix)
+    K = len(mix.weight)
+    val = _lobes_on_screen(wi, cos_i, wo, n, [sig_l[k] for k in range(K)], [mix.weight[k] * area[k] for k in range(K)],
+                           [mix.shadow[k] * sig_l[k] for k in range(K)], fcap, lobe, fresnel)
+    return dif, jnp.sum(jnp.einsum("mj,mc->jc", val, lit) * coef, 0)
 
 
-def _rim_task(s_l, window, n, fcap, p, frame, em, data, gl, *, aspect, lobe, fresnel):
+def _rim_task(s_l, r_l, window, n, fcap, p, frame, em, data, gl, *, aspect, lobe, fresnel):
     """One lobe (unit albedo, full weight) straddling a disk's rim, integrated in the disk's polar
     coordinates over the annular sector ``window`` = (rho_lo, rho_hi, phi_c, half_angle) that holds
     the lobe's screen footprint: Gauss-Legendre nodes ``gl`` = (u, w) on [-1, 1] along both, the rim
@@ -237,13 +278,13 @@ def _rim_task(s_l, window, n, fcap, p, frame, em, data, gl, *, aspect, lobe, fre
     nodes = jnp.stack([cx + R * jnp.cos(PHI), cy + R * jnp.sin(PHI)], -1).reshape(-1, 2)
     inside = (jnp.abs(nodes[:, 0]) <= math.pi) & (jnp.abs(nodes[:, 1]) <= math.pi / aspect)
     geom, wi, cos_i, wo = _screen_terms(nodes, W.reshape(-1) * inside, p, n, frame, em)
-    val = _lobes_on_screen(wi, cos_i, wo, n, (s_l,), (1.0,), fcap, lobe, fresnel)
-    return jnp.sum(val * geom) * color
+    val = _lobes_on_screen(wi, cos_i, wo, n, (s_l,), (1.0,), (r_l,), fcap, lobe, fresnel)
+    return jnp.sum(val * geom[:, None], 0)[:, None] * color  # (J, 3)
 
 
-def _lobe_task(s_l, n, fcap, p, frame, em, data, u, *, kind, aspect, lobe, fresnel, h_u):
-    """One lobe of one pixel (unit albedo, full weight) on its own half-vector grid y = s_l u
-    (spacing ``h_u`` in u), mapped exactly onto the screen: (3,) (module doc)."""
+def _lobe_task(s_l, r_l, n, fcap, p, frame, em, data, u, *, kind, aspect, lobe, fresnel, h_u):
+    """One lobe of one pixel (unit albedo, full weight, Smith roughness ``r_l``) on its own
+    half-vector grid y = s_l u (spacing ``h_u`` in u), mapped exactly onto the screen: (3,) (module doc)."""
     T, t, ns, wo, d, x0, B = _geometry(p, n, frame)
     _, jxy, _ = _mirror_jacobian(p, n, frame)
     y = s_l * u  # (N^2, 2)
@@ -251,16 +292,16 @@ def _lobe_task(s_l, n, fcap, p, frame, em, data, u, *, kind, aspect, lobe, fresn
     ok = ok & (wi[:, 0] * n[0] + wi[:, 1] * n[1] + wi[:, 2] * n[2] > 0) & (cos_d > 0) & (jnp.dot(n, wo) > 0)
     t2 = jnp.sum(y**2, -1)
     cos_i = wi[:, 0] * n[0] + wi[:, 1] * n[1] + wi[:, 2] * n[2]
-    shadow = _microfacet_factor(lobe, cos_i, jnp.dot(n, wo), cos_d, jax.lax.rsqrt(1.0 + t2), s_l)
+    shadow = _microfacet_factor(lobe, cos_i, jnp.dot(n, wo), cos_d, jax.lax.rsqrt(1.0 + t2), r_l)
     weight = _density(t2, s_l, lobe) * shadow * (s_l * h_u) ** 2
     L = radiance(em, x, x0, d)[:, None] * lobe_light(kind, data, x, jxy, s_l * h_u, aspect)
-    val = jnp.where(ok, weight * _fresnel_factor(cos_d, fcap, fresnel), 0.0)
-    return jnp.sum(val[:, None] * L, 0)
+    val = jnp.where(ok[:, None], weight[:, None] * _fresnel_factor(cos_d, fcap, fresnel), 0.0)  # (N^2, J)
+    return jnp.einsum("nj,nc->jc", val, L)
 
 
-@jax.jit
-def _classify(p, n, sigma, gamma, frame):
-    return jax.vmap(_lobe_screen_std, in_axes=(0, 0, 0, 0, None))(p, n, sigma, gamma, frame)
+@partial(jax.jit, static_argnames=("lobe",))
+def _classify(p, n, sigma, gamma, frame, lobe):
+    return jax.vmap(_lobe_screen_std, in_axes=(0, 0, 0, 0, None, None))(p, n, sigma, gamma, frame, lobe)
 
 
 _CACHE: dict = {}
@@ -273,9 +314,9 @@ def _compiled(which: str, **static):
         if which == "pixel":
             f = jax.vmap(lambda *a: _pixel(*a, **static), in_axes=(0,) * 8 + (None,) * 5)
         elif which == "rim":
-            f = jax.vmap(lambda *a: _rim_task(*a, **static), in_axes=(0,) * 5 + (None,) * 4)
+            f = jax.vmap(lambda *a: _rim_task(*a, **static), in_axes=(0,) * 6 + (None,) * 4)
         else:
-            f = jax.vmap(lambda *a: _lobe_task(*a, **static), in_axes=(0,) * 4 + (None,) * 4)
+            f = jax.vmap(lambda *a: _lobe_task(*a, **static), in_axes=(0,) * 5 + (None,) * 4)
         _CACHE[key] = jax.jit(f)
     return _CACHE[key]
 
@@ -364,12 +405,13 @@ def render_maps(maps, points, setup: Setup, light, emission: MonitorEmission | N
     ``view``: None (capture camera ``setup.E``), a :class:`Setup` (new screen and camera, e.g. the
     sample turned), or a camera position (3,). ``fresnel``: True (Schlick restored at the new
     geometry), ``"capture"`` (frozen at the capture geometry ``setup.E``, Fig. 10 "without Fresnel"),
-    False (no Fresnel factor). ``lobe``: one of :data:`LOBES` (module doc). ``components``: return
+    False (no Fresnel factor), ``"conductor"`` (a metal's: Schlick's curve with the pixel's own
+    :math:`F_0`, module doc). ``lobe``: one of :data:`LOBES` (module doc). ``components``: return
     ``{"diffuse", "specular"}`` instead of their sum. Units: radiance relative to the screen's white
     at the emission peak, the model's scale (module doc).
     """
-    if fresnel not in (True, False, "capture"):
-        raise ValueError(f"fresnel must be True, False or 'capture', got {fresnel!r}")
+    if fresnel not in (True, False, "capture", "conductor"):
+        raise ValueError(f"fresnel must be True, False, 'capture' or 'conductor', got {fresnel!r}")
     if lobe not in LOBES:
         raise ValueError(f"lobe must be one of {LOBES}, got {lobe!r}")
     if int(chunk) != chunk or chunk < 1:
@@ -395,7 +437,7 @@ def render_maps(maps, points, setup: Setup, light, emission: MonitorEmission | N
 
     # which lobes get their own grid (narrow, reaching the light) and which the light's nodes
     xs, widths, hits = (np.asarray(v) for v in _classify(jnp.asarray(pts, dt), jnp.asarray(m["normal"], dt),
-                                                           jnp.asarray(m["sigma"], dt), jnp.asarray(m["gamma"], dt), frame))
+                                                           jnp.asarray(m["sigma"], dt), jnp.asarray(m["gamma"], dt), frame, lobe))
     has_lobe = np.max(m["a_s"], -1) > 0
     own = hits[:, None] & (widths < quad.switch * feature) & has_lobe[:, None]
     area = has_lobe[:, None] & ~own
@@ -430,7 +472,8 @@ def render_maps(maps, points, setup: Setup, light, emission: MonitorEmission | N
     spec_out = np.zeros((P, 3))
     fmode = {True: "true", False: "none"}.get(fresnel, fresnel)
     light_consts = (jnp.asarray(nodes, dt), jnp.asarray(w, dt), jnp.asarray(rgb, dt))
-    cols = [m["a_d"], m["a_s"], m["sigma"], m["gamma"], m["normal"], fcap, area.astype(np.float64), pts]
+    coef = _fresnel_coefficients(m["a_s"], np.sum(setup.view_direction(pts) * m["normal"], -1), fmode)  # (P, J, 3)
+    cols = [m["a_d"], coef, m["sigma"], m["gamma"], m["normal"], fcap, area.astype(np.float64), pts]
     for flag in (False, True):  # pixels with and without wide lobes, each its own compiled variant
         sel = np.flatnonzero(area.any(1) == flag)
         if len(sel) == 0:
@@ -439,7 +482,9 @@ def render_maps(maps, points, setup: Setup, light, emission: MonitorEmission | N
         dif, spec = _run_chunks(f, [c[sel] for c in cols], (frame, em) + light_consts, len(sel), chunk, dt)
         dif_out[sel] += dif
         spec_out[sel] += spec
-    sig_l = np.stack(specular.kurtosis_widths(m["sigma"], m["gamma"]), -1)  # (P, 2)
+    mix = _mixture(lobe)
+    sig_l = specular.component_widths(m["sigma"], m["gamma"], mix)  # (P, K)
+    rough_l = mix.shadow * sig_l
     data_j = jax.tree.map(lambda v: jnp.asarray(v, jnp.int32 if v.dtype.kind == "i" else dt), data)
     for mask, nodes_u in ((fine, quad.lobe_nodes), (coarse, quad.smooth_nodes)):
         pix, lob = np.nonzero(mask)
@@ -447,9 +492,9 @@ def render_maps(maps, points, setup: Setup, light, emission: MonitorEmission | N
             continue
         U, h_u = _grid_u(quad.lobe_radius, nodes_u)
         f = _compiled("lobe", kind=kind, aspect=float(geo.aspect), lobe=lobe, fresnel=fmode, h_u=h_u)
-        (res,) = _run_chunks(f, [sig_l[pix, lob], m["normal"][pix], fcap[pix], pts[pix]],
+        (res,) = _run_chunks(f, [sig_l[pix, lob], rough_l[pix, lob], m["normal"][pix], fcap[pix], pts[pix]],
                              (frame, em, data_j, jnp.asarray(U, dt)), len(pix), chunk, dt)
-        np.add.at(spec_out, pix, 0.5 * res * m["a_s"][pix])
+        np.add.at(spec_out, pix, mix.weight[lob, None] * np.sum(res * coef[pix], 1))
     pix, lob = np.nonzero(rim)
     if len(pix):
         reach_r = (quad.lobe_radius + 1.0) * widths[pix, lob]
@@ -458,9 +503,9 @@ def render_maps(maps, points, setup: Setup, light, emission: MonitorEmission | N
                            np.arctan2(xs[pix, 1] - lt.cy, xs[pix, 0] - lt.cx), np.arcsin(np.minimum(reach_r / rho_r, 1.0))], -1)
         gu, gw = np.polynomial.legendre.leggauss(quad.rim_nodes)
         f = _compiled("rim", aspect=float(geo.aspect), lobe=lobe, fresnel=fmode)
-        (res,) = _run_chunks(f, [sig_l[pix, lob], window, m["normal"][pix], fcap[pix], pts[pix]],
+        (res,) = _run_chunks(f, [sig_l[pix, lob], rough_l[pix, lob], window, m["normal"][pix], fcap[pix], pts[pix]],
                              (frame, em, data_j, (jnp.asarray(gu, dt), jnp.asarray(gw, dt))), len(pix), chunk, dt)
-        np.add.at(spec_out, pix, 0.5 * res * m["a_s"][pix])
+        np.add.at(spec_out, pix, mix.weight[lob, None] * np.sum(res * coef[pix], 1))
     if components:
         return {"diffuse": dif_out.reshape(lead + (3,)), "specular": spec_out.reshape(lead + (3,))}
     return (dif_out + spec_out).reshape(lead + (3,))

@@ -85,3 +85,30 @@ def test_narrow_lobes_stay_as_close_and_strength_zero_is_appendix_c():
         np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
     with pytest.raises(ValueError, match="specular lobe"):
         model.precompute(desktop(), np.zeros((1, 3)), lobe="phong")
+
+
+def test_smith_g1_ggx_is_the_simulators():
+    """The model's GGX masking against the simulator's own implementation (Walter et al. 2007, Eq. 34)."""
+    cos = np.linspace(0.05, 1.0, 40)[:, None]
+    a = np.array([0.02, 0.2, 0.6])[None, :]
+    np.testing.assert_allclose(np.asarray(microfacet.smith_g1_ggx(cos, a)), np.asarray(brdf.smith_g1_ggx(cos, a)), rtol=1e-6)
+
+
+@pytest.mark.parametrize("sigma", [0.05, 0.28])
+def test_ggx_lobe_spectra_are_the_simulators_ggx_lobe(sigma):
+    """The "ggx" model's specular spectra against the simulator's GGX lobe (Schlick's Fresnel) by
+    quadrature: within 1.5 % on every pixel (measured 0.4-1.0 %), where the Beckmann "microfacet"
+    model is 19-38 % off the same lobe."""
+    pts = np.array([[0.0, 0.0, 0.0], [0.5, -0.4, 0.0], [-0.55, 0.5, 0.0], [0.2, 0.6, 0.0]])
+    th = model.pack(np.full((4, 3), 0.5), np.full((4, 3), 0.3), np.full(4, sigma), np.full(4, 1.1),
+                    np.array([[0.0, 0.0], [0.1, -0.05], [-0.05, 0.1], [0.03, 0.08]]))
+    om = patterns.capture_frequencies()
+    ex = dg.exact_lobe_spectra(th, desktop(), pts, EMISSION, om, "brdf", dg.DiagnosisSettings(quad_block=4, radius=12, nodes=256),
+                               material=brdf.Material(distribution="ggx"))
+    rel = {}
+    for lobe in ("ggx", "microfacet"):
+        pre = model.precompute(desktop(), pts, EMISSION, om, lobe=lobe)
+        S = np.asarray(model.specular_spectrum(jnp.asarray(th[:, 6:]), pre.pixels, pre.frame))
+        rel[lobe] = np.linalg.norm(S - ex, axis=-1) / np.linalg.norm(ex, axis=-1)
+    assert np.all(rel["ggx"] < 0.015), rel
+    assert np.all(rel["microfacet"] > 0.15), rel

@@ -98,3 +98,22 @@ def test_bad_glossiness_and_kurtosis_raise():
         specular.kurtosis_widths(-0.1, 1.5)
     with pytest.raises(ValueError, match="gamma"):
         specular.kurtosis_widths(0.1, 0.9)
+
+
+def test_ggx_mixture_is_close_to_the_ggx_slope_density():
+    """The four Gaussians of GGX_SCALES / GGX_WEIGHTS against GGX's slope density
+    1 / (pi a^2 (1 + r^2/a^2)^2): L1 distance over the plane 0.0193 (0 = equal, 2 = disjoint), the
+    best single Gaussian 0.36; weights sum to 1; and the GGX mixture's widths are the pair's times
+    sqrt(2) rho_j."""
+    r = np.concatenate([np.linspace(0, 3, 6000, endpoint=False), np.geomspace(3, 5000, 40000)])
+    dr = np.gradient(r)
+    ggx = 1 / (np.pi * (1 + r**2) ** 2)
+    s, w = np.array(specular.GGX_SCALES), np.array(specular.GGX_WEIGHTS)
+    mix = (w[:, None] * np.exp(-0.5 * r**2 / s[:, None] ** 2) / (2 * np.pi * s[:, None] ** 2)).sum(0)
+    l1 = np.sum(np.abs(mix - ggx) * 2 * np.pi * r * dr)
+    assert l1 == pytest.approx(0.0193, abs=5e-4)
+    assert w.sum() == pytest.approx(1.0, abs=1e-12) and float(specular.GGX.weight.sum()) == pytest.approx(1.0)
+    s1, s2 = specular.kurtosis_widths(0.07, 1.4)
+    widths = specular.component_widths(0.07, 1.4, specular.GGX)
+    np.testing.assert_allclose(widths, np.concatenate([s1 * np.sqrt(2) * s, s2 * np.sqrt(2) * s]), rtol=1e-12)
+    np.testing.assert_allclose(specular.component_widths(0.07, 1.4), [s1, s2], rtol=1e-12)

@@ -41,11 +41,12 @@ def _disk_grid(disk, N):
     return np.stack([X[inside], Y[inside]], -1), (2 * r / N) ** 2
 
 
-def _brute(p, n, disk, N, sigma=None, gamma=None, st=ST, mask=None, lobe="microfacet"):
+def _brute(p, n, disk, N, sigma=None, gamma=None, st=ST, mask=None, lobe="microfacet", fresnel=None):
     """Eq. (1) summed over a fine uniform grid on the disk: Lambert (1/pi) or the two-lobe mixture
     with Schlick's Fresnel, in float64 numpy; ``lobe="microfacet"``: the simulator's own Beckmann
     lobes with Smith shadowing (``simulate.brdf.specular_lobe``, an implementation independent of
-    the renderer's), ``"blinn"``: the Blinn mixture (module doc of paper_repro.render). ``mask(x)``
+    the renderer's), ``"ggx"``: the simulator's exact GGX lobes, ``"blinn"``: the Blinn mixture
+    (module doc of paper_repro.render), with the simulator's ``fresnel`` mode if given. ``mask(x)``
     restricts the lit area further (a rasterised light)."""
     x, dA = _disk_grid(disk, N)
     if mask is not None:
@@ -61,14 +62,17 @@ def _brute(p, n, disk, N, sigma=None, gamma=None, st=ST, mask=None, lobe="microf
     wo = _unit(st.E - p)
     c = math.sqrt(2 / (gamma**-2 + gamma**2))
     widths = (c * sigma / gamma, c * sigma * gamma)
-    if lobe == "microfacet":
+    if lobe in ("microfacet", "ggx"):
         import jax.numpy as jnp
 
         from paper_repro.simulate import brdf  # the simulator's lobe as the reference (the renderer never imports it)
 
         frame = brdf.tangent_frame(jnp.asarray(n, jnp.float64))
         wo_b = jnp.broadcast_to(jnp.asarray(wo, jnp.float64), wi.shape)
-        f = sum(0.5 * np.asarray(brdf.specular_lobe(jnp.asarray(wi, jnp.float64), wo_b, frame, s), np.float64) for s in widths)
+        mat = brdf.Material(distribution="ggx") if lobe == "ggx" else brdf.DEFAULT
+        mat = mat if fresnel is None else brdf.Material(mat.distribution, fresnel)
+        f = sum(0.5 * np.asarray(brdf.specular_lobe(jnp.asarray(wi, jnp.float64), wo_b, frame, s, material=mat), np.float64)
+                for s in widths)
         return np.sum(f * L)
     H = wi + wo
     Hl, Hn = np.linalg.norm(H, axis=-1), H @ n
@@ -115,6 +119,23 @@ def test_glossy_converges(sigma):
     assert blinn == pytest.approx(_brute(p, n[2], DISKS[0], 1500, sigma, 1.3, lobe="blinn"), rel=5e-3)
 
 
+@pytest.mark.parametrize("sigma", [0.02, 0.1])
+def test_ggx_lobe_is_the_simulators_ggx_lobe(sigma):
+    """``lobe="ggx"`` (four Gaussians per GGX lobe) against a brute-force sum of the simulator's exact
+    GGX lobes on the disk: within 1.5 % where the lobe's centre lies inside, on and outside the rim
+    (measured: 0.1-1.2 %), where the Beckmann lobe of the same maps is 11-73 % off."""
+    p = np.array([0.1, -0.2, 0.0])
+    spots = [(0.0, 0.0), (0.5, 0.0), (0.8, 0.2)]
+    n = np.stack([_normal_to(p, x) for x in spots])
+    maps = _maps(0.0, 1.0, sigma, 1.2, n)
+    pts = np.repeat(p[None], len(spots), 0)
+    ggx = render.render_maps(maps, pts, ST, DISKS[0], lobe="ggx", components=True, dtype=np.float64)["specular"][:, 0]
+    beckmann = render.render_maps(maps, pts, ST, DISKS[0], components=True, dtype=np.float64)["specular"][:, 0]
+    ref = np.array([_brute(p, ni, DISKS[0], 1500, sigma, 1.2, lobe="ggx") for ni in n])
+    np.testing.assert_allclose(ggx, ref, rtol=0.015)
+    assert np.all(np.abs(beckmann / ref - 1) > 3 * np.abs(ggx / ref - 1))
+
+
 def test_lobe_grid_and_light_nodes_agree():
     """A moderately wide lobe integrated on its own grid or over the disk's nodes: the two paths meet."""
     p = np.array([0.1, -0.2, 0.0])
@@ -155,6 +176,34 @@ def test_screen_image_matches_disk():
 
 
 # --- (3) Fresnel ------------------------------------------------------------------------------------
+
+
+def test_conductor_fresnel_is_schlicks_curve_with_the_pixels_own_f0():
+    """``fresnel="conductor"``: at the capture camera the lobe renders as with Schlick's F0 = 0.06
+    (what the fit saw; within 0.2 %, measured 0.03 %), at a grazing view (theta_d 60 degrees) it is the
+    simulator's lobe with Schlick's Fresnel of F0 = 0.9 by brute force (within 1 %, measured 0.5 %),
+    where F0 = 0.06's rise makes it 1.5 times brighter."""
+    from paper_repro.simulate import brdf
+    from paper_repro.simulate.capture import grazing
+
+    view = grazing(ST, 15.0)
+    p = np.array([0.0, 0.0, 0.0])
+    f0 = 0.9
+    kw = dict(lobe="ggx", components=True, dtype=np.float64)
+
+    def maps_of(n):  # the fit's a_s of what the capture camera saw of the pixel
+        cos_c = float(n @ _unit(ST.E - p))
+        return _maps(0.0, float(fresnel.cancel(f0 + (1 - f0) * (1 - cos_c) ** 5, cos_c)), 0.01, 1.3, n)
+
+    at = {f: render.render_maps(maps_of(_normal_to(p, (0.0, 0.0))), p[None], ST, DISKS[0], fresnel=f, **kw)["specular"][0, 0]
+          for f in (True, "conductor")}
+    assert at["conductor"] == pytest.approx(at[True], rel=2e-3)
+    n = _normal_to(p, (0.0, 0.0), view)
+    new = {f: render.render_maps(maps_of(n), p[None], ST, DISKS[0], view=view, fresnel=f, **kw)["specular"][0, 0]
+           for f in (True, "conductor")}
+    ref = f0 * _brute(p, n, DISKS[0], 1500, 0.01, 1.3, st=view, lobe="ggx", fresnel=brdf.Fresnel.schlick(f0))
+    assert new["conductor"] == pytest.approx(ref, rel=0.01)
+    assert new[True] > 1.4 * new["conductor"]
 
 
 def test_fresnel_at_grazing_view():
