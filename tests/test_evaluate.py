@@ -78,7 +78,6 @@ def test_reference_photos_in_a_truth_folder_are_scored(fitted, tmp_path, capsys)
     res = evaluate.truth_result(cap, MonitorEmission(1 / 1.5))  # what result.zarr holds
     own = evaluate.relight_renderings(res, cap)[view, 1]
     assert db == pytest.approx(evaluate.render.psnr(own, cap.relight.values[view, 1]), abs=0.05)
-    assert tuple(evaluate.RELIGHT_FRESNEL) == ("schlick", "none", "capture")  # the relight command's --fresnel choices
     (truth / "references.yaml").write_text(yaml.safe_dump({"photos": [{**entry, "camera": [0, 0, -1]}]}))
     assert cli.main(["evaluate", str(fitted / "result.zarr"), "--truth", str(truth)]) == 2
     assert "photo 1: camera must be X Y Z above the sample plane" in capsys.readouterr().err

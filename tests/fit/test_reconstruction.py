@@ -330,3 +330,23 @@ def test_failure_cases_fail_as_fig11_describes(name, monitor, tmp_path):
         s, k = float(np.median(ds.sigma)), float(np.median(ds.aniso))
         assert s / k < float(np.median(res.sigma)) < s * k
         assert psnr["capture"] < 25.0 and psnr["rotated90"] < 20.0
+
+
+def test_the_ggx_lobe_fits_a_ggx_material(monitor, tmp_path):
+    """PLASTIC (GGX lobes, exact dielectric Fresnel) at 16 x 16: the "ggx" lobe against the default
+    Beckmann one, same capture and stages (measured: a_d 0.023 vs 0.074, capture view 49.7 vs 42.4
+    dB, grazing 30.3 vs 24.4 dB): the Beckmann lobe's missing tail is fitted as diffuse albedo."""
+    from paper_repro.simulate.capture import simulate
+
+    emission, _ = monitor
+    ds = simulate("plastic", 16, progress=False, out=tmp_path / "plastic.zarr")
+    out = {}
+    for lobe in ("microfacet", "ggx"):
+        res = fit.reconstruct(ds, emission, fit.FitConfig(stages=((8, 12),), high_res=(16, 4), lobe=lobe), progress=False)
+        assert results.render_lobe(res) == lobe
+        out[lobe] = (evaluate.map_metrics({k: res[k].values for k in ("a_d", "a_s", "sigma", "normal")}, ds)["a_d_median_rel"],
+                     {v: p["min"] for v, p in evaluate.relight_psnr(res, ds, emission).items()})
+    (ad_b, ps_b), (ad_g, ps_g) = out["microfacet"], out["ggx"]
+    assert ad_g < 0.04 and ad_g < 0.5 * ad_b
+    assert ps_g["capture"] > 46.0 and ps_g["capture"] > ps_b["capture"] + 4.0
+    assert ps_g["grazing"] > ps_b["grazing"] + 4.0
