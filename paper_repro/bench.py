@@ -107,6 +107,8 @@ def bench_model(size: int, chunk: int, repeat: int) -> dict:
         "spectrum_and_full_jacobian_s": _best_time(run(model.spectrum_and_jacobian), repeat),
         "spectrum_and_compact_jacobian_by_plain_autodiff_s": _best_time(run(autodiff_jacobian), repeat),
     }
+    ggx = [model.precompute(st, points[c], dtype=jnp.float32, lobe="ggx") for c in chunks]  # FitConfig.lobe = "ggx"
+    out["ggx_spectrum_and_compact_jacobian_s"] = _best_time(lambda: [model.geometric_jacobian(theta[c], pre) for c, pre in zip(chunks, ggx)], repeat)
     out["goal_spectrum_and_jacobian_s"] = 2.0 * n / 512**2
     out["pixels_per_s_spectrum"] = n / out["spectrum_s"]
     return out
