@@ -69,7 +69,7 @@ def smith_g1_ggx(cos_v, alpha):
     :math:`G_1 = 2/(1 + \sqrt{1 + \alpha^2\tan^2\theta_v})`.
 
     >>> float(smith_g1_ggx(1.0, 0.1)), round(float(smith_g1_ggx(0.2, 0.5)), 4)
-    (1.0, 0.6963)
+    (1.0, 0.5486)
     """
     cos_v = jnp.clip(jnp.asarray(cos_v), 1e-6, 1.0)
     tan2 = (1.0 - cos_v**2) / cos_v**2

@@ -41,11 +41,11 @@ lobe keeps the closed-form transforms of Eq. 11.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import jax
 import jax.numpy as jnp
 import numpy as np
-
-from typing import NamedTuple
 
 from . import gaussians as G
 from ._checks import require
