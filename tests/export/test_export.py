@@ -170,6 +170,20 @@ def test_mitsuba_fresnel_modes_and_arguments(res, tmp_path):
         mitsuba.write_scene(res, tmp_path / "x", fresnel="schlick")
 
 
+def test_a_ggx_fit_exports_ggx_lobes(res, tmp_path):
+    """A result fitted with the GGX lobe (its settings say so): the Mitsuba scene's lobes are
+    ``ggx`` of the same alphas sqrt(2) sigma_l, and ``alpha_ggx.exr`` is their geometric mean."""
+    ggx = res.copy()
+    ggx.attrs = {**res.attrs, "settings": {**res.attrs.get("settings", {}), "lobe": "ggx"}}
+    text = mitsuba.write_scene(ggx, tmp_path / "scene").read_text()
+    assert 'value="ggx"' in text and 'value="beckmann"' not in text
+    s1, s2 = textures.lobe_widths(res.sigma.values, res.gamma.values)
+    a1 = read_photo(tmp_path / "scene" / "textures" / "alpha_1.exr")[..., 0]
+    np.testing.assert_allclose(a1, math.sqrt(2) * s1, rtol=1e-6)
+    textures.export_textures(ggx, tmp_path / "tex")
+    np.testing.assert_allclose(read_photo(tmp_path / "tex" / "alpha_ggx.exr")[..., 0], np.sqrt(2 * s1 * s2), rtol=1e-6)
+
+
 # --- glTF ----------------------------------------------------------------------------------------
 
 
