@@ -115,7 +115,7 @@ def _lobe(lobe: str):
 
 class ScreenFrame(NamedTuple):
     """Capture-wide constants: screen frame T, origin t, front normal n_s, frequencies (F, 2), and the
-    specular lobe's switch and mixture (:data:`SPECULAR_LOBES`, traced arrays)."""
+    specular lobe's switch and mixture (:data:`SPECULAR_LOBES`; arrays, traced)."""
 
     T: Float[Array, "3 2"]
     t: Float[Array, "3"]
@@ -167,7 +167,7 @@ def precompute(
         raise ValueError("the camera must see the sample's front side (E above the sample plane)")
     dt = jnp.asarray(1.0).dtype if dtype is None else jnp.dtype(dtype)
     frame = ScreenFrame(*(jnp.asarray(v, dtype=dt) for v in (setup.T, setup.t, setup.screen_normal, omega, strength)),
-                        specular.LobeMixture(*(jnp.asarray(v, dtype=dt) for v in mixture)))
+                        mixture.cast(dt))
     p, x0, d, omega_o = (jnp.asarray(v, dtype=dt) for v in (p, x0, d, omega_o))
     # in blocks of pixels: one compiled program whatever the number of points
     params = jnp.asarray(emission.as_array(), dtype=dt)
@@ -372,7 +372,7 @@ def primal_terms(x, theta, p, setup: Setup, emission: MonitorEmission | None = N
     we = jnp.exp(-0.5 * (x[..., 0] ** 2 + (setup.aspect * x[..., 1]) ** 2)) * emission.radiance(x, x0, d)
     ND = G.evaluate(diffuse.inverse_distance4(x0, d), x[..., None, :])  # (..., 3)
     strength, mixture = _lobe(lobe)
-    mixture = specular.LobeMixture(*(jnp.asarray(v, dtype=dt) for v in mixture))
+    mixture = mixture.cast(dt)
     lobes, hits = specular.screen_lobes(p, n, omega_o, sigma, gamma, T, t, ns, mixture)
     NS = G.evaluate(lobes, x[..., None, :])  # (..., K)
     if strength:  # the microfacet lobe's moments times N_WE (paper_repro.model.microfacet)

@@ -76,18 +76,18 @@ def smith_g1_ggx(cos_v, alpha):
     return 2.0 / (1.0 + jnp.sqrt(1.0 + alpha**2 * tan2))
 
 
-def shadowing(cos_i, cos_o, roughness, ggx):
-    r"""Smith's :math:`G = G_1(\cos_i)G_1(\cos_o)` at ``roughness``: GGX's (:func:`smith_g1_ggx`)
-    where ``ggx`` is 1, Beckmann's (:func:`smith_g1`) where 0 (traced: one program for both)."""
-    beckmann = smith_g1(cos_i, roughness) * smith_g1(cos_o, roughness)
-    return jnp.where(ggx > 0, smith_g1_ggx(cos_i, roughness) * smith_g1_ggx(cos_o, roughness), beckmann)
+def shadowing(cos_i, cos_o, roughness, ggx: bool = False):
+    r"""Smith's :math:`G = G_1(\cos_i)G_1(\cos_o)` at ``roughness``: Beckmann's (:func:`smith_g1`), or
+    GGX's (:func:`smith_g1_ggx`) with ``ggx``."""
+    g1 = smith_g1_ggx if ggx else smith_g1
+    return g1(cos_i, roughness) * g1(cos_o, roughness)
 
 
-def factor(cos_i, cos_o, cos_d, cos_h, m, ggx=0.0):
+def factor(cos_i, cos_o, cos_d, cos_h, m, ggx: bool = False):
     r""":math:`M` without its Fresnel ratio (module doc): :math:`G_1(\cos_i)G_1(\cos_o)\,
     \cos_d / (\cos_h \cos_o)`, with :math:`\cos_d = \omega_i^\top h`, :math:`\cos_h = n^\top h`; what
     turns App. C's normalised half-vector density into a microfacet lobe (1 at the mirror point of an
-    unshadowed lobe); Smith's term Beckmann's at roughness ``m``, or GGX's (``ggx`` 1, :func:`shadowing`).
+    unshadowed lobe); Smith's term Beckmann's at roughness ``m``, or GGX's with ``ggx`` (:func:`shadowing`).
 
     >>> float(factor(0.8, 0.8, 0.8, 1.0, 0.05))
     1.0
@@ -95,7 +95,7 @@ def factor(cos_i, cos_o, cos_d, cos_h, m, ggx=0.0):
     return shadowing(cos_i, cos_o, m, ggx) * cos_d / (cos_h * cos_o)
 
 
-def log_lobe(x, p, n, omega_o, sigma_l, T, t, screen_normal, roughness=None, ggx=0.0):
+def log_lobe(x, p, n, omega_o, sigma_l, T, t, screen_normal, roughness=None, ggx: bool = False):
     r""":math:`\log E(x)` of one microfacet lobe of width ``sigma_l`` (module doc) at screen points ``x``
     (..., 2): the lobe's reflected fraction per unit screen area, per unit lobe albedo and
     relative to Schlick's factor at the mirror configuration,
@@ -106,7 +106,7 @@ def log_lobe(x, p, n, omega_o, sigma_l, T, t, screen_normal, roughness=None, ggx
     :math:`d/|X-p|^3` turning screen area into solid angle (:math:`d` the point's distance to the
     screen plane). ``p``, ``n``, ``omega_o`` (..., 3) broadcast against ``x``; ``T`` (3, 2), ``t``,
     ``screen_normal`` (3,) the screen frame; Smith's term at ``roughness`` (default
-    :math:`\sqrt2\sigma_l`, the Beckmann lobe's), GGX's where ``ggx`` is 1 (:func:`shadowing`)."""
+    :math:`\sqrt2\sigma_l`, the Beckmann lobe's), GGX's with ``ggx`` (:func:`shadowing`)."""
     # written per component (no size-3 trailing axes), one logarithm per point
     x0, x1 = x[..., 0], x[..., 1]
     v = [x0 * T[c, 0] + x1 * T[c, 1] + (t[c] - p[..., c]) for c in range(3)]

@@ -41,7 +41,8 @@ lobe keeps the closed-form transforms of Eq. 11.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+import dataclasses
+from dataclasses import dataclass
 
 import jax
 import jax.numpy as jnp
@@ -51,19 +52,25 @@ from . import gaussians as G
 from ._checks import require
 
 
-class LobeMixture(NamedTuple):
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True, eq=False)
+class LobeMixture:
     r"""A specular lobe as :math:`K` normalised Gaussians in the half-vector plane (module doc):
     component :math:`k` has width :math:`c\sigma\gamma^{e_k} r_k` (``exponent`` :math:`e_k`,
     ``scale`` :math:`r_k`), weight ``weight`` :math:`w_k` (they sum to 1) and Smith shadowing of
-    roughness ``shadow`` :math:`\times` its width, Beckmann's (``ggx`` 0) or GGX's (``ggx`` 1)
-    (:func:`paper_repro.model.microfacet.smith_g1`). Arrays of shape (K,) and a scalar: a JAX
-    pytree, so that one compiled program serves every mixture of the same :math:`K`."""
+    roughness ``shadow`` :math:`\times` its width, Beckmann's or, with ``ggx``, GGX's
+    (:func:`paper_repro.model.microfacet.shadowing`). A JAX pytree: the arrays (K,) are traced,
+    ``ggx`` is static (one compiled program per kind of shadowing and :math:`K`)."""
 
     exponent: np.ndarray
     scale: np.ndarray
     weight: np.ndarray
     shadow: np.ndarray
-    ggx: np.ndarray
+    ggx: bool = dataclasses.field(default=False, metadata=dict(static=True))
+
+    def cast(self, dtype) -> "LobeMixture":
+        """The same mixture with its arrays as JAX arrays of ``dtype``."""
+        return dataclasses.replace(self, **{f: jnp.asarray(getattr(self, f), dtype) for f in ("exponent", "scale", "weight", "shadow")})
 
 
 GGX_SCALES = (0.4424, 0.7974, 1.5832, 3.9173)
@@ -74,12 +81,12 @@ radial density; ``tests/model/test_specular.py`` measures the distance)."""
 GGX_WEIGHTS = (0.2270, 0.4480, 0.2514, 0.0736)
 """Weights of the four Gaussians of :data:`GGX_SCALES` (they sum to 1)."""
 
-BECKMANN = LobeMixture(np.array([-1.0, 1.0]), np.ones(2), np.full(2, 0.5), np.full(2, np.sqrt(2.0)), np.array(0.0))
+BECKMANN = LobeMixture(np.array([-1.0, 1.0]), np.ones(2), np.full(2, 0.5), np.full(2, np.sqrt(2.0)))
 r"""App. C's pair: two Gaussians :math:`c\sigma/\gamma`, :math:`c\sigma\gamma` of weight 1/2, each a
 Beckmann lobe of roughness :math:`\sqrt2\sigma_l` (:mod:`paper_repro.model.microfacet`)."""
 
 GGX = LobeMixture(np.repeat([-1.0, 1.0], 4), np.tile(np.sqrt(2.0) * np.array(GGX_SCALES), 2),
-                  np.tile(0.5 * np.array(GGX_WEIGHTS), 2), np.tile(1.0 / np.array(GGX_SCALES), 2), np.array(1.0))
+                  np.tile(0.5 * np.array(GGX_WEIGHTS), 2), np.tile(1.0 / np.array(GGX_SCALES), 2), ggx=True)
 r"""App. C's pair with each lobe a GGX lobe of roughness :math:`\alpha_l = \sqrt2\sigma_l` drawn as
 the four Gaussians of :data:`GGX_SCALES` (widths :math:`\sqrt2\rho_j\sigma_l`), shadowed by GGX's
 Smith term at :math:`\alpha_l`: eight Gaussians (module doc)."""

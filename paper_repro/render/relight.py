@@ -244,7 +244,7 @@ def _microfacet_factor(lobe: str, cos_i, cos_o, cos_d, cos_h, roughness):
     if lobe not in ("microfacet", "ggx"):
         return 1.0
     clip = lambda c: jnp.maximum(c, 1e-6)
-    return microfacet.factor(clip(cos_i), clip(cos_o), clip(cos_d), clip(cos_h), roughness, float(lobe == "ggx"))
+    return microfacet.factor(clip(cos_i), clip(cos_o), clip(cos_d), clip(cos_h), roughness, lobe == "ggx")
 
 
 def _pixel(a_d, coef, sigma, gamma, n, fcap, area, p, frame, em, nodes, w, rgb, *, lobe, fresnel, do_area_spec):

@@ -41,12 +41,12 @@ def _disk_grid(disk, N):
     return np.stack([X[inside], Y[inside]], -1), (2 * r / N) ** 2
 
 
-def _brute(p, n, disk, N, sigma=None, gamma=None, st=ST, mask=None, lobe="microfacet", fresnel=None):
+def _brute(p, n, disk, N, sigma=None, gamma=None, st=ST, mask=None, lobe="microfacet", law=None):
     """Eq. (1) summed over a fine uniform grid on the disk: Lambert (1/pi) or the two-lobe mixture
     with Schlick's Fresnel, in float64 numpy; ``lobe="microfacet"``: the simulator's own Beckmann
     lobes with Smith shadowing (``simulate.brdf.specular_lobe``, an implementation independent of
     the renderer's), ``"ggx"``: the simulator's exact GGX lobes, ``"blinn"``: the Blinn mixture
-    (module doc of paper_repro.render), with the simulator's ``fresnel`` mode if given. ``mask(x)``
+    (module doc of paper_repro.render), with the simulator's Fresnel ``law`` if given. ``mask(x)``
     restricts the lit area further (a rasterised light)."""
     x, dA = _disk_grid(disk, N)
     if mask is not None:
@@ -70,7 +70,7 @@ def _brute(p, n, disk, N, sigma=None, gamma=None, st=ST, mask=None, lobe="microf
         frame = brdf.tangent_frame(jnp.asarray(n, jnp.float64))
         wo_b = jnp.broadcast_to(jnp.asarray(wo, jnp.float64), wi.shape)
         mat = brdf.Material(distribution="ggx") if lobe == "ggx" else brdf.DEFAULT
-        mat = mat if fresnel is None else brdf.Material(mat.distribution, fresnel)
+        mat = mat if law is None else brdf.Material(mat.distribution, law)
         f = sum(0.5 * np.asarray(brdf.specular_lobe(jnp.asarray(wi, jnp.float64), wo_b, frame, s, material=mat), np.float64)
                 for s in widths)
         return np.sum(f * L)
@@ -201,7 +201,7 @@ def test_conductor_fresnel_is_schlicks_curve_with_the_pixels_own_f0():
     n = _normal_to(p, (0.0, 0.0), view)
     new = {f: render.render_maps(maps_of(n), p[None], ST, DISKS[0], view=view, fresnel=f, **kw)["specular"][0, 0]
            for f in (True, "conductor")}
-    ref = f0 * _brute(p, n, DISKS[0], 1500, 0.01, 1.3, st=view, lobe="ggx", fresnel=brdf.Fresnel.schlick(f0))
+    ref = f0 * _brute(p, n, DISKS[0], 1500, 0.01, 1.3, st=view, lobe="ggx", law=brdf.Fresnel.schlick(f0))
     assert new["conductor"] == pytest.approx(ref, rel=0.01)
     assert new[True] > 1.4 * new["conductor"]
 
