@@ -258,7 +258,7 @@ def write_scene(ds, out_dir, *, fresnel: str = "dielectric", view=None, light=No
 
     cond = (f'<float name="eta" value="{dielectric_eta():.9g}"/><float name="k" value="0"/>' if fresnel == "dielectric"
             else '<string name="material" value="none"/>')
-    dist = "ggx" if fit_lobe(ds) == "ggx" else "beckmann"  # the fit's lobe (render.relight draws both)
+    dist = "ggx" if scene_lobe(ds) == "ggx" else "beckmann"
     lobe = lambda a: (f'<bsdf type="roughconductor"><string name="distribution" value="{dist}"/>{cond}'
                       f'{_bitmap("alpha", f"textures/{a}.exr", filter_type)}'
                       f'{_bitmap("specular_reflectance", "textures/specular_x2.exr", filter_type)}</bsdf>')
@@ -366,13 +366,20 @@ def render_points(path, points, origin, spp: int = 1024, seed: int = 0) -> np.nd
     return out
 
 
+def scene_lobe(ds) -> str:
+    """The renderer's lobe (:data:`paper_repro.render.LOBES`) that the scene's BSDF is: ``"ggx"`` for a
+    result fitted with the GGX lobe, else ``"microfacet"`` (Beckmann lobes)."""
+    return "ggx" if fit_lobe(ds) == "ggx" else "microfacet"
+
+
 def own_rendering(ds, view=None, light=(0.0, 0.0, 0.5), fresnel: str = "dielectric", emission: str = "flat",
-                  lobe: str = "microfacet", supersample: int = 4, black_level: float = 0.0) -> np.ndarray:
+                  lobe: str | None = None, supersample: int = 4, black_level: float = 0.0) -> np.ndarray:
     """The project's renderer (:func:`paper_repro.render.render_maps`) of the same maps, camera and
     light as :func:`write_scene` with ``camera="rectified"``, ``filter_type="nearest"`` and width
     N: each pixel the mean over ``supersample`` x ``supersample`` points spread over it (Mitsuba's
     box filter), its maps constant over it. ``emission="flat"``: a uniform screen (no angular
-    profile), as Mitsuba's ``flat``; ``"profile"``: the monitor calibration's per-point profile."""
+    profile), as Mitsuba's ``flat``; ``"profile"``: the monitor calibration's per-point profile.
+    ``lobe``: the renderer's (default: the scene's, :func:`scene_lobe`)."""
 
     setup = Setup.from_dict(ds.attrs["setup"])
     geo = view_of(ds, view)
@@ -390,7 +397,7 @@ def own_rendering(ds, view=None, light=(0.0, 0.0, 0.5), fresnel: str = "dielectr
     maps = {k: np.repeat(ds[k].values.reshape(N * N, -1), K * K, axis=0).reshape((N * N * K * K,) + ds[k].shape[2:])
             for k in MAP_NAMES}
     # fresnel="capture": paper_repro.render freezes the capture's factor on a_s, i.e. renders a_s_observed
-    kw = dict(emission=em, view=geo, fresnel=RENDER_FRESNEL[fresnel], lobe=lobe)
+    kw = dict(emission=em, view=geo, fresnel=RENDER_FRESNEL[fresnel], lobe=lobe or scene_lobe(ds))
     img = render_maps(maps, pts, setup, light, **kw)
     if black_level > 0:
         glow = render_maps(maps, pts, setup, np.ones((9, 16)), **kw)
@@ -399,7 +406,7 @@ def own_rendering(ds, view=None, light=(0.0, 0.0, 0.5), fresnel: str = "dielectr
 
 
 def round_trip(ds, out_dir, view=None, light=(0.0, 0.0, 0.5), fresnel: str = "dielectric", spp: int = 256,
-               supersample: int = 4, lobe: str = "microfacet", emission: str = "flat", overwrite: bool = True) -> dict:
+               supersample: int = 4, lobe: str | None = None, emission: str = "flat", overwrite: bool = True) -> dict:
     """The exported scene (rectified camera at the view's ``E``, nearest texture lookups,
     ``light`` on the view's screen) rendered by Mitsuba against :func:`own_rendering` of the same
     maps: ``{"psnr_db", "mitsuba", "own", "scene"}`` (PSNR over the image, peak = the own

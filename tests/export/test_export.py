@@ -172,7 +172,8 @@ def test_mitsuba_fresnel_modes_and_arguments(res, tmp_path):
 
 def test_a_ggx_fit_exports_ggx_lobes(res, tmp_path):
     """A result fitted with the GGX lobe (its settings say so): the Mitsuba scene's lobes are
-    ``ggx`` of the same alphas sqrt(2) sigma_l, and ``alpha_ggx.exr`` is their geometric mean."""
+    ``ggx`` of the same alphas sqrt(2) sigma_l, ``alpha_ggx.exr`` is their geometric mean, and the
+    scene rendered by Mitsuba matches paper_repro.render's GGX lobe (>= 35 dB at 256 spp; measured 45.8)."""
     ggx = res.copy()
     ggx.attrs = {**res.attrs, "settings": {**res.attrs.get("settings", {}), "lobe": "ggx"}}
     text = mitsuba.write_scene(ggx, tmp_path / "scene").read_text()
@@ -182,6 +183,10 @@ def test_a_ggx_fit_exports_ggx_lobes(res, tmp_path):
     np.testing.assert_allclose(a1, math.sqrt(2) * s1, rtol=1e-6)
     textures.export_textures(ggx, tmp_path / "tex")
     np.testing.assert_allclose(read_photo(tmp_path / "tex" / "alpha_ggx.exr")[..., 0], np.sqrt(2 * s1 * s2), rtol=1e-6)
+    view = view_setups(Setup.from_dict(res.attrs["setup"]))["rotated90"]
+    out = mitsuba.round_trip(ggx, tmp_path / "trip", view=view, light=LIGHTS[1], spp=256)
+    print(f"Mitsuba's ggx lobes vs paper_repro.render's, rotated90, light 1: {out['psnr_db']:.2f} dB")
+    assert out["psnr_db"] >= 35.0
 
 
 # --- glTF ----------------------------------------------------------------------------------------
