@@ -97,8 +97,8 @@ def test_smith_g1_ggx_is_the_simulators():
 @pytest.mark.parametrize("sigma", [0.05, 0.28])
 def test_ggx_lobe_spectra_are_the_simulators_ggx_lobe(sigma):
     """The "ggx" model's specular spectra against the simulator's GGX lobe (Schlick's Fresnel) by
-    quadrature: within 1.5 % on every pixel (measured 0.4-1.0 %), where the Beckmann "microfacet"
-    model is 19-38 % off the same lobe."""
+    quadrature: within 1.5 % on every pixel (measured 0.5-0.9 %), where the Beckmann "microfacet"
+    model is 16-37 % off the same lobe."""
     pts = np.array([[0.0, 0.0, 0.0], [0.5, -0.4, 0.0], [-0.55, 0.5, 0.0], [0.2, 0.6, 0.0]])
     th = model.pack(np.full((4, 3), 0.5), np.full((4, 3), 0.3), np.full(4, sigma), np.full(4, 1.1),
                     np.array([[0.0, 0.0], [0.1, -0.05], [-0.05, 0.1], [0.03, 0.08]]))
