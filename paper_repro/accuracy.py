@@ -116,8 +116,9 @@ def main(argv=None) -> int:
     rows = previous_rows(args.out, args.size)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     for name in args.names or SAMPLES + MATERIALS:
-        rows[ws.key(name)] = sample_row(ws, name)
-        print(format_row(ws.key(name), rows[ws.key(name)]), flush=True)
+        key = ws.key(name)
+        rows[key] = sample_row(ws, name)
+        print(format_row(key, rows[key]), flush=True)
         if args.placement:
             key = ws.key(name, args.placement)
             rows[key] = sample_row(ws, name, tuple(args.placement))

@@ -57,6 +57,7 @@ import numpy as np
 
 from ..capture.store import StoreError
 from ..fit.results import fit_lobe, valid_map
+from ..model.specular import kurtosis_widths
 
 TEXTURES = {
     "diffuse": "diffuse albedo a_d (base colour), linear RGB; Lambert BRDF a_d / pi",
@@ -113,10 +114,9 @@ def beckmann_alpha(sigma):
 
 
 def lobe_widths(sigma, gamma):
-    """App. C's two lobe widths (c sigma / gamma, c sigma gamma) (:func:`paper_repro.model.specular.kurtosis_widths`)."""
-    sigma, gamma = np.asarray(sigma, np.float64), np.asarray(gamma, np.float64)
-    c = np.sqrt(2.0 / (gamma**-2.0 + gamma**2.0))
-    return c * sigma / gamma, c * sigma * gamma
+    """App. C's two lobe widths (c sigma / gamma, c sigma gamma) of maps, float64 numpy
+    (:func:`paper_repro.model.specular.kurtosis_widths`)."""
+    return kurtosis_widths(np.asarray(sigma, np.float64), np.asarray(gamma, np.float64))
 
 
 def _mixture(r, gamma):

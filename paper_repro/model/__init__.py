@@ -40,7 +40,6 @@ __all__ = [
     "geometric_jacobian",
     "geometric_spectra",
     "geometry_terms",
-    "lobe_mixture",
     "lobe_strength",
     "pack",
     "precompute",

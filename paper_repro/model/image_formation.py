@@ -102,11 +102,6 @@ def lobe_strength(lobe: str) -> float:
     return _lobe(lobe)[0]
 
 
-def lobe_mixture(lobe: str) -> specular.LobeMixture:
-    """The :class:`~paper_repro.model.specular.LobeMixture` of a lobe name of :data:`SPECULAR_LOBES`."""
-    return _lobe(lobe)[1]
-
-
 def _lobe(lobe: str):
     if lobe not in SPECULAR_LOBES:
         raise ValueError(f"specular lobe must be one of {tuple(SPECULAR_LOBES)}, got {lobe!r}")
