@@ -43,9 +43,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import model
-from .fit import initial, lm
+from .fit import FitConfig, initial, lm
 from .capture import patterns
-from .model import quadrature
+from .model import SPECULAR_LOBES, quadrature
 from .model.emission import MonitorEmission
 from .capture.setup import SampleGrid, desktop
 
@@ -240,18 +240,18 @@ def _cold_and_warm(code: str) -> tuple[dict, dict]:
     return cold, warm
 
 
-def bench_fit(capture: str, monitor: str, per_pixel_size: int | None = None, more=()) -> dict:
+def bench_fit(capture: str, monitor: str, per_pixel_size: int | None = None, more=(), lobe: str = FitConfig().lobe) -> dict:
     """Wall time per stage, CPU time and peak memory of a whole reconstruction, in a fresh process
     with an empty compilation cache (compilation included, as the first ``paper-repro fit`` on a
     machine pays it), then once more in another process that finds the programs in the cache
     (``warm``: every later fit of a capture of that size). ``more``: capture stores of other
     screen placements, fitted jointly (:mod:`paper_repro.fit.placements`); ``placements_share`` is
-    then the joint stage's part of the total time."""
+    then the joint stage's part of the total time. ``lobe``: the fit's specular lobe (``FitConfig.lobe``)."""
     code = (
         "import json, resource, time\n"
         + PROCESS_IMPORTS
         + f"ds = store.open_capture({capture!r}); em = calibration.load_emission({monitor!r})\n"
-        f"cfg = fit.FitConfig() if {per_pixel_size!r} is None else fit.FitConfig(high_res=({per_pixel_size!r}, 4))\n"
+        f"cfg = fit.FitConfig(lobe={lobe!r}) if {per_pixel_size!r} is None else fit.FitConfig(high_res=({per_pixel_size!r}, 4), lobe={lobe!r})\n"
         + f"more = [store.open_capture(p) for p in {[str(p) for p in more]!r}]\n"
         "res = fit.reconstruct(ds, em, cfg, progress=False, more=more)\n"
         "ru = resource.getrusage(resource.RUSAGE_SELF)\n"
@@ -260,7 +260,7 @@ def bench_fit(capture: str, monitor: str, per_pixel_size: int | None = None, mor
     )
     cold, warm = _cold_and_warm(code)
     paper = {"coupled": 15 * 60.0, "per_pixel": 90 * 60.0, "upsample": 10 * 60.0, "total": 2 * 3600.0}
-    report = {"capture": capture, **cold, "warm": {k: warm[k] for k in ("timings_s", "cpu_s", "peak_rss_gib")},
+    report = {"capture": capture, "lobe": lobe, **cold, "warm": {k: warm[k] for k in ("timings_s", "cpu_s", "peak_rss_gib")},
               "paper_matlab_quad_core_s": paper, "goal_total_s": 120.0 if cold["size"] == 1024 and not more else None, "goal_peak_rss_gib": 8.0}
     if more:
         share = lambda t: t["placements"] / t["total"]
@@ -304,6 +304,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--fit-monitor", default=None, help="monitor calibration JSON for --fit-capture")
     ap.add_argument("--fit-placement", action="append", default=[], metavar="STORE",
                     help="fit --fit-capture jointly with this capture of another screen placement (repeatable), reported as fit_placements")
+    ap.add_argument("--fit-lobe", choices=tuple(SPECULAR_LOBES), default=FitConfig().lobe,
+                    help="the fit's specular lobe (FitConfig.lobe); another than the default is reported as fit_LOBE")
     ap.add_argument("--calibrate-capture", default=None, help="white-paper capture store to time the monitor calibration on (e.g. data/paper_128.zarr)")
     ap.add_argument("--skip", nargs="*", default=[], choices=["model", "quadrature", "simulate"], help="sections to leave out")
     args = ap.parse_args(argv)
@@ -319,7 +321,8 @@ def main(argv=None) -> dict:
     if args.lm_pixels:
         report["lm_comparison"] = bench_lm(args.lm_pixels)
     if args.fit_capture:
-        report["fit_placements" if args.fit_placement else "fit"] = bench_fit(args.fit_capture, args.fit_monitor, more=args.fit_placement)
+        key = ("fit_placements" if args.fit_placement else "fit") + ("" if args.fit_lobe == FitConfig().lobe else f"_{args.fit_lobe}")
+        report[key] = bench_fit(args.fit_capture, args.fit_monitor, more=args.fit_placement, lobe=args.fit_lobe)
     if args.calibrate_capture:
         report["calibrate"] = bench_calibrate(args.calibrate_capture)
     # Merge into an existing report (other benchmarks write their own sections).
@@ -344,9 +347,7 @@ def main(argv=None) -> dict:
     for r in report.get("lm_comparison", {}).get("rows", []):
         print(f"LM {r['solver']:<10} {r['iterations']:>2} iterations: {r['seconds']:.2f} s, median cost {r['median_cost']:.3g}, "
               f"{100 * r['share_within_1pct_of_best']:.0f}% of pixels within 1% of the best")
-    for key in ("fit", "fit_placements"):
-        if key not in report:
-            continue
+    for key in [k for k in report if k.startswith("fit")]:
         f = report[key]
         for label, r in (("empty compilation cache", f), ("warm compilation cache", f["warm"])):
             print(f"{key} {f['size']}x{f['size']}, {label}: " + ", ".join(f"{k} {v:.1f} s" for k, v in r["timings_s"].items())

@@ -34,9 +34,9 @@ from .capture.store import open_capture, store_kind
 from .errors import UserError
 from .fit import FitConfig, fit_pixels, maps, placements, results
 from .fit.results import render_lobe, valid_map
-from .model import fresnel
 from .model.emission import MonitorEmission
 from .capture.setup import Setup
+from .simulate import brdf
 
 SPECULAR_VISIBLE = 0.05
 """Mean specular albedo above which a pixel's lobe is scored (a_s and log sigma errors)."""
@@ -295,12 +295,17 @@ def evaluate(result: xr.Dataset, truth: xr.Dataset, relight: bool = True) -> dic
     return out
 
 
+def sample_material(truth: xr.Dataset) -> brdf.Material:
+    """The simulator's reflectance family of a simulated capture (its ``material`` attribute;
+    none: :data:`paper_repro.simulate.brdf.DEFAULT`)."""
+    return brdf.Material.from_dict(truth.attrs.get("material"))
+
+
 def sample_fresnel(truth: xr.Dataset):
     """The renderer's Fresnel mode for a simulated sample (:func:`paper_repro.render.render_maps`):
     ``"conductor"`` for a metal (its capture's ``material`` attribute says so, as the user of a real
     capture knows a metal), else True (Schlick's with :math:`F_0 = 0.06`, the paper's Sec. 5.2)."""
-    kind = ((truth.attrs.get("material") or {}).get("fresnel") or {}).get("kind")
-    return "conductor" if kind == "conductor" else True
+    return "conductor" if sample_material(truth).fresnel.kind == "conductor" else True
 
 
 def relight_renderings(result: xr.Dataset, truth: xr.Dataset, fresnel=None, emission=None) -> np.ndarray:
@@ -346,12 +351,15 @@ def relight_psnr(result: xr.Dataset, truth: xr.Dataset, emission) -> dict:
 
 
 def truth_theta(truth: xr.Dataset) -> np.ndarray:
-    """The ground-truth maps of a simulated capture as the fit's unknowns theta (N*N, 10), the
-    observed specular albedo with the capture's Fresnel factor restored (Sec. 5.2)."""
+    r"""The ground-truth maps of a simulated capture as the fit's unknowns theta (N*N, 10): the
+    observed specular albedo is the truth's :math:`\rho_s` times the sample's own Fresnel factor
+    :math:`F(\theta)/F(1)` at the capture geometry (:func:`sample_material`; Schlick's with
+    :math:`F_0 = 0.06` for the paper's samples, Sec. 5.2), the strength its photos show."""
 
     n = truth.normal.values.reshape(-1, 3)
-    cos_o = np.sum(n * setup_of(truth).view_direction(sample_points(truth).reshape(-1, 3)), -1)[:, None]
-    a_obs = np.asarray(fresnel.restore(truth.a_s.values.reshape(-1, 3), cos_o))
+    cos_o = np.sum(n * setup_of(truth).view_direction(sample_points(truth).reshape(-1, 3)), -1)
+    f = np.asarray(sample_material(truth).fresnel.factor(np.clip(cos_o, 0.0, 1.0)))
+    a_obs = truth.a_s.values.reshape(-1, 3) * (f if f.ndim == 2 else f[:, None])
     return model.pack(truth.a_d.values.reshape(-1, 3), a_obs, truth.sigma.values.ravel(), truth.gamma.values.ravel(), n[:, :2] / n[:, 2:3])
 
 

@@ -84,3 +84,37 @@ def test_reference_photos_in_a_truth_folder_are_scored(fitted, tmp_path, capsys)
     (truth / "references.yaml").write_text(yaml.safe_dump({"photos": [{**entry, "file": "missing.exr"}]}))
     assert cli.main(["evaluate", str(fitted / "result.zarr"), "--truth", str(truth)]) == 2
     assert "no such photo" in capsys.readouterr().err
+
+
+def test_truth_theta_carries_the_samples_own_fresnel(fitted, tmp_path):
+    """The truth's observed specular strength is rho_s F(theta)/F(1) of the sample's own Fresnel
+    law at the capture geometry: Schlick's with F0 = 0.06 for the paper's samples, the exact
+    dielectric's for PLASTIC, whose truth's maps then relight its capture view as its photos show
+    it (measured at 16 x 16: 40.9 dB, against 25.1 dB with Schlick's factor)."""
+    from paper_repro import model
+    from paper_repro.capture.readers import sample_points, setup_of
+    from paper_repro.model import fresnel
+    from paper_repro.simulate import brdf
+    from paper_repro.simulate.capture import simulate
+
+    def cos_view(ds):
+        n = ds.normal.values.reshape(-1, 3)
+        return np.sum(n * setup_of(ds).view_direction(sample_points(ds).reshape(-1, 3)), -1)
+
+    mix = store.open_capture(fitted / "cap.zarr")
+    assert evaluate.sample_material(mix) == brdf.DEFAULT
+    schlick = np.asarray(fresnel.restore(mix.a_s.values.reshape(-1, 3), cos_view(mix)[:, None]))
+    np.testing.assert_allclose(evaluate.truth_theta(mix)[:, model.A_S], schlick, rtol=1e-6)
+
+    pla = simulate("plastic", 16, progress=False, out=tmp_path / "plastic.zarr")
+    assert evaluate.sample_material(pla).fresnel == brdf.Fresnel.dielectric(1.5)
+    c = cos_view(pla)
+    exact = pla.a_s.values.reshape(-1, 3) * (np.asarray(brdf.fresnel_dielectric(c, 1.5)) / 0.04)[:, None]
+    theta = evaluate.truth_theta(pla)
+    np.testing.assert_allclose(theta[:, model.A_S], exact, rtol=1e-5)
+    emission = MonitorEmission(1 / 1.5)
+    old = theta.copy()
+    old[:, model.A_S] = np.asarray(fresnel.restore(pla.a_s.values.reshape(-1, 3), c[:, None]))
+    own, schlick_db = (evaluate.relight_psnr(evaluate.truth_result(pla, emission, t, "ggx"), pla, emission)["capture"]["min"]
+                       for t in (theta, old))
+    assert own > 38.0 and own > schlick_db + 10.0

@@ -152,6 +152,11 @@ class Fresnel:
     def as_dict(self) -> dict:
         return {"kind": self.kind, "f0": self.f0, "eta": list(self.eta), "k": list(self.k)}
 
+    @classmethod
+    def from_dict(cls, d: dict) -> "Fresnel":
+        """The mode :meth:`as_dict` wrote."""
+        return cls(d["kind"], f0=d["f0"], eta=d["eta"], k=d["k"])
+
 
 @dataclass(frozen=True)
 class Material:
@@ -178,6 +183,17 @@ class Material:
 
     def as_dict(self) -> dict:
         return {"distribution": self.distribution, "fresnel": self.fresnel.as_dict(), "lobe_weights": list(self.lobe_weights)}
+
+    @classmethod
+    def from_dict(cls, d: dict | None) -> "Material":
+        """The family :meth:`as_dict` wrote (a capture's ``material`` attribute); None: :data:`DEFAULT`.
+
+        >>> Material.from_dict(Material("ggx", Fresnel.dielectric(1.5)).as_dict()).fresnel.kind
+        'dielectric'
+        """
+        if not d:
+            return DEFAULT
+        return cls(d["distribution"], Fresnel.from_dict(d["fresnel"]), tuple(d["lobe_weights"]))
 
 
 DEFAULT = Material()

@@ -315,8 +315,10 @@ def test_per_pixel_stage_on_a_dask_cluster(work, tmp_path, capsys):
                         flat_restarts=False, neighbour_restarts=False)  # four bands of four rows
     threaded = fit.reconstruct(cap, EMISSION, cfg, progress=False)
     x64 = bool(jax.config.jax_enable_x64)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, Client(cluster) as client:
-        client.run(lambda: jax.config.update("jax_enable_x64", x64))  # as in this process (tests/conftest.py)
+    # the workers compute in this process's precision (tests/conftest.py), also one its nanny restarts
+    env = {"JAX_ENABLE_X64": "1" if x64 else "0"}
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, env=env) as cluster, Client(cluster) as client:
+        assert set(client.run(lambda: bool(jax.config.jax_enable_x64)).values()) == {x64}
         distributed = fit.reconstruct(cap, EMISSION, cfg, progress=False, client=client)
         for k in ("theta", "a_d", "a_s", "sigma", "gamma", "normal"):
             np.testing.assert_allclose(distributed[k].values, threaded[k].values, rtol=1e-6, atol=1e-7, err_msg=k)
