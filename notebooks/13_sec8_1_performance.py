@@ -69,6 +69,10 @@ for s in stages:
 print(f"{'total':<12}{paper['total']:>11.0f}{t['total']:>10.0f}   (ours includes {ours['load']:.0f} s of loading, {ours['uncertainty']:.0f} s of error bars)")
 print(f"peak memory {fit['peak_rss_gib']:.1f} GiB (goal {fit['goal_peak_rss_gib']:.0f}); total goal {fit['goal_total_s']:.0f} s")
 print(f"with the compiled programs already in the cache (every later fit): total {fit['warm']['timings_s']['total']:.0f} s")
+if "fit_ggx" in bench:  # `paper-repro bench --fit-lobe ggx`: the GGX lobe's price, beside the default's in one run
+    g = bench["fit_ggx"]
+    print(f"GGX lobe (FitConfig(lobe='ggx')): total {g['timings_s']['total']:.0f} s, "
+          f"{g['timings_s']['total'] / g['default_lobe']['total_s']:.1f} x the default lobe's fit in the same run")
 
 # %% [markdown]
 # ## The fits behind this run's figures

@@ -305,7 +305,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--fit-placement", action="append", default=[], metavar="STORE",
                     help="fit --fit-capture jointly with this capture of another screen placement (repeatable), reported as fit_placements")
     ap.add_argument("--fit-lobe", choices=tuple(SPECULAR_LOBES), default=FitConfig().lobe,
-                    help="the fit's specular lobe (FitConfig.lobe); another than the default is reported as fit_LOBE")
+                    help="the fit's specular lobe (FitConfig.lobe); another than the default is reported as fit_LOBE, "
+                         "beside the default lobe's fit of the same run")
     ap.add_argument("--calibrate-capture", default=None, help="white-paper capture store to time the monitor calibration on (e.g. data/paper_128.zarr)")
     ap.add_argument("--skip", nargs="*", default=[], choices=["model", "quadrature", "simulate"], help="sections to leave out")
     args = ap.parse_args(argv)
@@ -323,6 +324,10 @@ def main(argv=None) -> dict:
     if args.fit_capture:
         key = ("fit_placements" if args.fit_placement else "fit") + ("" if args.fit_lobe == FitConfig().lobe else f"_{args.fit_lobe}")
         report[key] = bench_fit(args.fit_capture, args.fit_monitor, more=args.fit_placement, lobe=args.fit_lobe)
+        if args.fit_lobe != FitConfig().lobe:  # its price: the default lobe's fit in the same run
+            d = bench_fit(args.fit_capture, args.fit_monitor, more=args.fit_placement)
+            report[key]["default_lobe"] = {"total_s": d["timings_s"]["total"], "warm_total_s": d["warm"]["timings_s"]["total"],
+                                           "peak_rss_gib": d["peak_rss_gib"]}
     if args.calibrate_capture:
         report["calibrate"] = bench_calibrate(args.calibrate_capture)
     # Merge into an existing report (other benchmarks write their own sections).
@@ -352,6 +357,10 @@ def main(argv=None) -> dict:
         for label, r in (("empty compilation cache", f), ("warm compilation cache", f["warm"])):
             print(f"{key} {f['size']}x{f['size']}, {label}: " + ", ".join(f"{k} {v:.1f} s" for k, v in r["timings_s"].items())
                   + f"; peak {r['peak_rss_gib']:.2f} GiB (paper: about 2 h in Matlab on a quad-core laptop)")
+        if "default_lobe" in f:
+            d = f["default_lobe"]
+            print(f"{key}: {f['timings_s']['total'] / d['total_s']:.1f} x the default lobe's fit in the same run "
+                  f"({d['total_s']:.1f} s, {d['warm_total_s']:.1f} s cached)")
         if "placements_share" in f:
             print(f"{key}: the joint stage over {1 + len(f['placements'])} screen placements takes {100 * f['placements_share']:.0f} % "
                   f"of the fit ({100 * f['warm_placements_share']:.0f} % warm)")
