@@ -113,8 +113,8 @@ def test_truth_theta_carries_the_samples_own_fresnel(fitted, tmp_path):
     theta = evaluate.truth_theta(pla)
     np.testing.assert_allclose(theta[:, model.A_S], exact, rtol=1e-5)
     emission = MonitorEmission(1 / 1.5)
-    old = theta.copy()
-    old[:, model.A_S] = np.asarray(fresnel.restore(pla.a_s.values.reshape(-1, 3), c[:, None]))
+    by_schlick = theta.copy()
+    by_schlick[:, model.A_S] = np.asarray(fresnel.restore(pla.a_s.values.reshape(-1, 3), c[:, None]))
     own, schlick_db = (evaluate.relight_psnr(evaluate.truth_result(pla, emission, t, "ggx"), pla, emission)["capture"]["min"]
-                       for t in (theta, old))
+                       for t in (theta, by_schlick))
     assert own > 38.0 and own > schlick_db + 10.0

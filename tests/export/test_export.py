@@ -315,7 +315,7 @@ def test_per_pixel_stage_on_a_dask_cluster(work, tmp_path, capsys):
                         flat_restarts=False, neighbour_restarts=False)  # four bands of four rows
     threaded = fit.reconstruct(cap, EMISSION, cfg, progress=False)
     x64 = bool(jax.config.jax_enable_x64)
-    # the workers compute in this process's precision (tests/conftest.py), also one its nanny restarts
+    # the workers take this process's x64 setting (tests/conftest.py) from their environment, as does one their nanny restarts
     env = {"JAX_ENABLE_X64": "1" if x64 else "0"}
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, env=env) as cluster, Client(cluster) as client:
         assert set(client.run(lambda: bool(jax.config.jax_enable_x64)).values()) == {x64}
