@@ -251,7 +251,7 @@ def bench_fit(capture: str, monitor: str, per_pixel_size: int | None = None, mor
         "import json, resource, time\n"
         + PROCESS_IMPORTS
         + f"ds = store.open_capture({capture!r}); em = calibration.load_emission({monitor!r})\n"
-        f"cfg = fit.FitConfig(lobe={lobe!r}) if {per_pixel_size!r} is None else fit.FitConfig(high_res=({per_pixel_size!r}, 4), lobe={lobe!r})\n"
+        f"cfg = fit.FitConfig(lobe={lobe!r}{'' if per_pixel_size is None else f', high_res=({per_pixel_size!r}, 4)'})\n"
         + f"more = [store.open_capture(p) for p in {[str(p) for p in more]!r}]\n"
         "res = fit.reconstruct(ds, em, cfg, progress=False, more=more)\n"
         "ru = resource.getrusage(resource.RUSAGE_SELF)\n"
@@ -322,9 +322,10 @@ def main(argv=None) -> dict:
     if args.lm_pixels:
         report["lm_comparison"] = bench_lm(args.lm_pixels)
     if args.fit_capture:
-        key = ("fit_placements" if args.fit_placement else "fit") + ("" if args.fit_lobe == FitConfig().lobe else f"_{args.fit_lobe}")
+        other = args.fit_lobe != FitConfig().lobe
+        key = ("fit_placements" if args.fit_placement else "fit") + (f"_{args.fit_lobe}" if other else "")
         report[key] = bench_fit(args.fit_capture, args.fit_monitor, more=args.fit_placement, lobe=args.fit_lobe)
-        if args.fit_lobe != FitConfig().lobe:  # its price: the default lobe's fit in the same run
+        if other:  # its price: the default lobe's fit in the same run
             d = bench_fit(args.fit_capture, args.fit_monitor, more=args.fit_placement)
             report[key]["default_lobe"] = {"total_s": d["timings_s"]["total"], "warm_total_s": d["warm"]["timings_s"]["total"],
                                            "peak_rss_gib": d["peak_rss_gib"]}
