@@ -119,28 +119,43 @@ def check_pair(result: xr.Dataset, truth: xr.Dataset) -> None:
             raise UserError("the result was fitted from a capture of another geometry (setup) than the truth store's")
 
 
-RELIGHT_FRESNEL = {"schlick": True, "none": False, "capture": "capture", "conductor": "conductor"}
-"""Named Fresnel modes -> :func:`paper_repro.render.render_maps`'s ``fresnel``: Schlick's factor
-restored at the new geometry; none (the normal-incidence a_s as is); the capture's factor frozen;
-a metal's (Schlick's curve with the pixel's own F0)."""
+RELIGHT_FRESNEL = {"schlick": True, "none": False, "capture": "capture", "conductor": "conductor", "dielectric": render.Dielectric()}
+"""Named Fresnel modes -> :func:`paper_repro.render.render_maps`'s ``fresnel``
+(:mod:`paper_repro.render.fresnel`): Schlick's factor restored at the new geometry; none (the
+normal-incidence a_s as is); the capture's factor frozen; a metal's (Schlick's curve with the
+pixel's own F0); the exact dielectric's (index 1.6488, that of F0 = 0.06, or :func:`relight_fresnel`'s ``ior``)."""
+
+
+def relight_fresnel(fresnel: str = "schlick", ior: float | None = None):
+    """:data:`RELIGHT_FRESNEL`'s mode of name ``fresnel``, the dielectric's of index ``ior`` if given;
+    a :class:`~paper_repro.errors.UserError` names what is wrong."""
+    if fresnel not in RELIGHT_FRESNEL:
+        raise UserError(f"fresnel {fresnel!r}: one of {', '.join(RELIGHT_FRESNEL)}")
+    if ior is None:
+        return RELIGHT_FRESNEL[fresnel]
+    if fresnel != "dielectric":
+        raise UserError(f"an index of refraction ({ior}) goes with the dielectric Fresnel mode, not {fresnel!r}: give fresnel dielectric")
+    try:
+        return render.Dielectric(float(ior))
+    except (TypeError, ValueError) as exc:
+        raise UserError(str(exc)) from None
 
 
 def relight_result(result: xr.Dataset, disk, camera=None, fresnel: str = "schlick", lobe: str | None = None,
-                   black_level: float = 0.0, ambient: float = 0.0) -> np.ndarray:
+                   black_level: float = 0.0, ambient: float = 0.0, ior: float | None = None) -> np.ndarray:
     """A result's maps rendered (:func:`paper_repro.render.render_maps`) under a white screen
     ``disk`` (:class:`paper_repro.render.Disk`) from ``camera`` (world position, default the
     capture's), in the fit's units (N, N, 3): the rest of the screen glowing at ``black_level`` of
     white and a room light ``ambient`` (of the screen's white, on the albedos) added by linearity,
-    as a photo of a real screen holds them. ``fresnel``: a key of :data:`RELIGHT_FRESNEL`; ``lobe``:
+    as a photo of a real screen holds them. ``fresnel``, ``ior``: :func:`relight_fresnel`'s; ``lobe``:
     default the result's own (:func:`paper_repro.fit.results.render_lobe`). A camera or screen the
     sample cannot see is a :class:`~paper_repro.errors.UserError`."""
-    if fresnel not in RELIGHT_FRESNEL:
-        raise UserError(f"fresnel {fresnel!r}: one of {', '.join(RELIGHT_FRESNEL)}")
+    mode = relight_fresnel(fresnel, ior)
     if not (0 <= black_level < 1) or ambient < 0:
         raise UserError("the black level must be in [0, 1) and the ambient light >= 0")
     emission = MonitorEmission(**result.attrs["emission"])
     maps = {k: result[k].values for k in render.MAP_NAMES}
-    kw = dict(emission=emission, view=camera, fresnel=RELIGHT_FRESNEL[fresnel], lobe=lobe or render_lobe(result))
+    kw = dict(emission=emission, view=camera, fresnel=mode, lobe=lobe or render_lobe(result))
     setup, pts = setup_of(result), sample_points(result)
     try:
         img = render.render_maps(maps, pts, setup, disk, **kw)
@@ -155,7 +170,8 @@ REFERENCES = "references.yaml"
 """The file of a truth folder that lists reference photos: ``photos:``, each with ``file`` (a
 rectified linear EXR of the sample at the maps' resolution, in the fit's units), ``camera``
 (world position X Y Z), ``disk`` (a white disk CX CY R on the capture's screen, screen units) and optionally
-``fresnel`` (:data:`RELIGHT_FRESNEL`, default ``schlick``), ``black_level`` and ``ambient``."""
+``fresnel`` (:data:`RELIGHT_FRESNEL`, default ``schlick``; ``dielectric`` with an ``ior``, default
+1.6488), ``black_level`` and ``ambient``."""
 
 
 def load_references(folder: Path, shape) -> list[dict]:
@@ -189,10 +205,12 @@ def load_references(folder: Path, shape) -> list[dict]:
         photo = read_photo(photo_file)
         if photo.shape[:2] != tuple(shape):
             raise UserError(f"{photo_file}: {photo.shape[1]} x {photo.shape[0]} px, the maps are {shape[1]} x {shape[0]}")
-        fres = e.get("fresnel", "schlick")
-        if fres not in RELIGHT_FRESNEL:
-            raise UserError(f"{where}: fresnel {fres!r}, one of {', '.join(RELIGHT_FRESNEL)}")
-        out.append({"file": str(e["file"]), "camera": camera.tolist(), "disk": disk.tolist(), "fresnel": fres,
+        fres, ior = e.get("fresnel", "schlick"), e.get("ior")
+        try:
+            relight_fresnel(fres, ior)
+        except UserError as exc:
+            raise UserError(f"{where}: {exc}") from None
+        out.append({"file": str(e["file"]), "camera": camera.tolist(), "disk": disk.tolist(), "fresnel": fres, "ior": ior,
                     "black_level": float(e.get("black_level", 0.0)), "ambient": float(e.get("ambient", 0.0)), "photo": photo})
     return out
 
@@ -202,7 +220,7 @@ def reference_psnr(result: xr.Dataset, references: list[dict]) -> dict:
     against the photo, over the result's valid pixels: ``{file: dB}``."""
     valid = valid_map(result)
     return {r["file"]: render.psnr(relight_result(result, render.Disk(*r["disk"]), np.asarray(r["camera"]), r["fresnel"],
-                                                  black_level=r["black_level"], ambient=r["ambient"]), r["photo"], mask=valid)
+                                                  black_level=r["black_level"], ambient=r["ambient"], ior=r["ior"]), r["photo"], mask=valid)
             for r in references}
 
 
@@ -302,10 +320,19 @@ def sample_material(truth: xr.Dataset) -> brdf.Material:
 
 
 def sample_fresnel(truth: xr.Dataset):
-    """The renderer's Fresnel mode for a simulated sample (:func:`paper_repro.render.render_maps`):
-    ``"conductor"`` for a metal (its capture's ``material`` attribute says so, as the user of a real
-    capture knows a metal), else True (Schlick's with :math:`F_0 = 0.06`, the paper's Sec. 5.2)."""
-    return "conductor" if sample_material(truth).fresnel.kind == "conductor" else True
+    """The renderer's Fresnel mode for a simulated sample (:func:`paper_repro.render.render_maps`),
+    from its capture's ``material`` attribute, as the user of a real capture knows what was
+    captured: ``"conductor"`` for a metal; for an exact dielectric its index
+    (:class:`paper_repro.render.Dielectric`: PLASTIC's and LAYERED's 1.5); else True (Schlick's with
+    :math:`F_0 = 0.06`, the paper's Sec. 5.2, which the paper's samples photograph)."""
+    law = sample_material(truth).fresnel
+    if law.kind == "conductor":
+        return "conductor"
+    if law.kind == "dielectric":
+        if law.coloured:
+            raise ValueError(f"the renderer's dielectric mode has one index; this sample's differs per channel: {law.eta}")
+        return render.Dielectric(law.eta[0])
+    return True
 
 
 def relight_renderings(result: xr.Dataset, truth: xr.Dataset, fresnel=None, emission=None) -> np.ndarray:

@@ -53,8 +53,9 @@ CALIBRATION = {"desktop": "paper", "laptop": "paper_laptop"}
 REFERENCE_ALBEDO = 0.8
 """The simulated white paper's albedo (:func:`paper_repro.simulate.samples.paper`)."""
 FRESNEL_MODES = {"fresnel": None, "capture_fresnel": "capture"}
-"""Renderings kept per dataset: Fresnel at the new geometry (Schlick's, a metal's for a metal:
-:func:`paper_repro.evaluate.sample_fresnel`), and frozen at the capture's (Fig. 10)."""
+"""Renderings kept per dataset: Fresnel at the new geometry (the sample's own kind:
+Schlick's, a metal's, an exact dielectric's; :func:`paper_repro.evaluate.sample_fresnel`), and
+frozen at the capture's (Fig. 10)."""
 
 
 PLACEMENT_NOISE_SEED = 7_000_001

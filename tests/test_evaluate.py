@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from paper_repro import cli, evaluate
+from paper_repro import cli, evaluate, render
 from paper_repro.capture import photo_io, store
 from paper_repro.model.emission import MonitorEmission
 
@@ -90,7 +90,8 @@ def test_truth_theta_carries_the_samples_own_fresnel(fitted, tmp_path):
     """The truth's observed specular strength is rho_s F(theta)/F(1) of the sample's own Fresnel
     law at the capture geometry: Schlick's with F0 = 0.06 for the paper's samples, the exact
     dielectric's for PLASTIC, whose truth's maps then relight its capture view as its photos show
-    it (measured at 16 x 16: 40.9 dB, against 25.1 dB with Schlick's factor)."""
+    it (measured at 16 x 16: 40.9 dB, against 25.1 dB with Schlick's factor), and relit by the
+    renderer's exact dielectric of its index its grazing view too (37.5 dB, against 29.8 with Schlick's)."""
     from paper_repro import model
     from paper_repro.capture.readers import sample_points, setup_of
     from paper_repro.model import fresnel
@@ -118,3 +119,10 @@ def test_truth_theta_carries_the_samples_own_fresnel(fitted, tmp_path):
     own, schlick_db = (evaluate.relight_psnr(evaluate.truth_result(pla, emission, t, "ggx"), pla, emission)["capture"]["min"]
                        for t in (theta, by_schlick))
     assert own > 38.0 and own > schlick_db + 10.0
+    # new views in the sample's own law: the renderer's exact dielectric of PLASTIC's index
+    assert evaluate.sample_fresnel(pla) == render.Dielectric(1.5)
+    truth = evaluate.truth_result(pla, emission, theta, "ggx")
+    grazing = {f: evaluate.psnr_table(evaluate.relight_renderings(truth, pla, fresnel=f, emission=emission), pla)["grazing"]["min"]
+               for f in (render.Dielectric(1.5), True)}
+    print(f"PLASTIC 16 x 16, truth's maps at grazing: dielectric 1.5 {grazing[render.Dielectric(1.5)]:.1f} dB, Schlick {grazing[True]:.1f} dB")
+    assert grazing[render.Dielectric(1.5)] > grazing[True] + 5.0

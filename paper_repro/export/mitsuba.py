@@ -81,6 +81,7 @@ from ..model.emission import MonitorEmission
 from ..model.fresnel import F0
 from ..capture.setup import SampleGrid, Setup
 from ..render import MAP_NAMES, Disk, as_light, psnr, render_maps
+from ..render.fresnel import dielectric_eta, dielectric_fresnel
 from . import textures as tx
 
 FRESNEL_MODES = ("dielectric", "none", "capture")
@@ -90,36 +91,15 @@ CAMERAS = ("perspective", "rectified")
 EMISSIONS = ("profile", "flat")
 
 
-def dielectric_eta(f0: float | None = None) -> float:
-    r"""The real index whose normal-incidence Fresnel reflectance is ``f0`` (default :math:`F_0`):
-    :math:`(1 + \sqrt{F_0})/(1 - \sqrt{F_0})`."""
-
-    s = math.sqrt(F0 if f0 is None else f0)
-    return (1 + s) / (1 - s)
-
-
-def dielectric_fresnel(cos_theta, eta: float | None = None) -> np.ndarray:
-    """Unpolarised Fresnel reflectance of a dielectric of real index ``eta`` (default
-    :func:`dielectric_eta`) at incidence cosines ``cos_theta`` (from outside): Mitsuba's
-    ``fresnel_conductor`` with ``k = 0``."""
-    eta = dielectric_eta() if eta is None else eta
-    c = np.clip(np.asarray(cos_theta, np.float64), 1e-9, 1.0)
-    st = np.sqrt(np.maximum(1 - c**2, 0)) / eta
-    ct = np.sqrt(np.maximum(1 - st**2, 0))
-    rs = (c - eta * ct) / (c + eta * ct)
-    rp = (eta * c - ct) / (eta * c + ct)
-    return 0.5 * (rs**2 + rp**2)
-
-
 def capture_fresnel(ds) -> np.ndarray:
-    """(N, N): :func:`dielectric_fresnel` at the capture geometry's mirror configuration,
+    """(N, N): :func:`paper_repro.render.fresnel.dielectric_fresnel` at the capture geometry's mirror configuration,
     cos = n . omega_o towards the capture camera at each pixel centre (as the fit's Fresnel
     cancellation, :func:`paper_repro.fit.maps`)."""
 
     N = ds.sizes["x"]
     pts = SampleGrid(tx.sample_size_units(ds), N).points().reshape(-1, 3)
     wo = Setup.from_dict(ds.attrs["setup"]).view_direction(pts)
-    return dielectric_fresnel(np.sum(wo * ds.normal.values.reshape(-1, 3), -1)).reshape(N, N)
+    return np.asarray(dielectric_fresnel(np.sum(wo * ds.normal.values.reshape(-1, 3), -1)), np.float64).reshape(N, N)
 
 
 SCENE_FILES = ("scene.xml",) + tuple(f"textures/{n}.exr" for n in ("diffuse_x2", "specular_x2", "alpha_1", "alpha_2", "normal_tangent",

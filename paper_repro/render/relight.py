@@ -41,19 +41,10 @@ factor), the lobe of the ``"ggx"`` fit and of the exported scenes' ``ggx`` distr
 Lobes wider than :math:`\sigma_l = 0.5` (:math:`\alpha < 4`) are clamped to :math:`\alpha = 4`.
 ``lobe="gaussian"``: :math:`g_\sigma = \mathcal N(y; 0, \sigma^2 I)`, the model's own half-vector
 lobe before its linearisation onto the screen (App. C; what the ``"app_c"`` model fits).
-:math:`F` is Schlick's with :math:`F_0 = 0.06` (:mod:`paper_repro.model.fresnel`): ``fresnel=True``
-restores it at every incident direction of the new geometry (Sec. 5.3); ``fresnel="capture"``
-freezes it at its capture value :math:`F(n^\top\omega_o^{cap})` (what the fit observed at the
-mirror configuration: Fig. 10, "without Fresnel"); ``fresnel=False`` leaves :math:`a_s` as it is
-(the normal-incidence strength, :math:`F/F_0 = 1`). ``fresnel="conductor"`` (this project's, for a
-sample its user knows to be a metal): Schlick's curve with a coloured :math:`F_0` per pixel, the
-metallic convention of real-time renderers (:math:`F_0` = the specular colour; Schlick 1994), chosen so
-that the curve meets the observed strength at the capture geometry,
-:math:`F_0 + (1 - F_0)(1 - \cos\theta_{cap})^5 = a_{obs}` (:math:`a_{obs}` = ``a_s`` times
-Schlick's factor at :math:`F_0 = 0.06` there, :func:`paper_repro.model.fresnel.restore`): the capture
-view renders what the fit saw, and a metal's reflectance, already near 1, barely rises towards
-grazing (a dielectric's rises up to :math:`1/F_0`). Schlick's curve is linear in :math:`F_0`, so the
-lobes are integrated against its two parts and weighed per channel.
+:math:`F/F_0` is the Fresnel factor put back on the lobe at each light direction, by one of the
+modes of :mod:`paper_repro.render.fresnel` (``fresnel``): Schlick's restored (Sec. 5.3), frozen at
+the capture's (Fig. 10, "without Fresnel"), none, a metal's (``"conductor"``) or a dielectric's of
+a given index (:class:`~paper_repro.render.fresnel.Dielectric`).
 
 **Units.** The output is radiance in the units of the screen's full-white radiance at the
 emission peak (:math:`c_E`, 1 by default): the same scale as the model's predictions
@@ -102,7 +93,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..model import fresnel as fresnel_mod, microfacet, specular
+from ..model import microfacet, specular
+from . import fresnel as fresnel_mod
 from ..model.emission import MonitorEmission, radiance
 from ..capture.setup import Setup, check_points
 from .lights import Disk, Quadrature, ScreenImage, as_light, footprint_stats, light_parts, lobe_light
@@ -181,32 +173,6 @@ def _lobe_screen_std(p, n, sigma, gamma, frame, lobe):
     return xs, specular.component_widths(sigma, gamma, _mixture(lobe)) * jnp.sqrt(lam), ok
 
 
-def _fresnel_factor(cos_d, fcap, mode):
-    r"""The Fresnel terms (..., J) whose lobe integrals the specular albedo's coefficients
-    (:func:`_fresnel_coefficients`) weigh: Schlick's ratio, the capture's, 1, or for a conductor
-    Schlick's two parts :math:`1 - (1 - \cos)^5` and :math:`(1 - \cos)^5` (linear in :math:`F_0`)."""
-    if mode == "true":
-        return (fresnel_mod.schlick(cos_d) / fresnel_mod.F0)[..., None]
-    if mode == "capture":
-        return jnp.broadcast_to(fcap, jnp.shape(cos_d))[..., None]
-    if mode == "conductor":
-        k = (1.0 - jnp.clip(cos_d, 0.0, 1.0)) ** 5
-        return jnp.stack([1.0 - k, k], -1)
-    return jnp.ones_like(cos_d)[..., None]
-
-
-def _fresnel_coefficients(a_s, cos_cap, mode: str) -> np.ndarray:
-    r"""(P, J, 3) coefficients of :func:`_fresnel_factor`'s terms: ``a_s``, or for a conductor Schlick's
-    :math:`F_0` and 1, :math:`F_0` solved so that Schlick's curve meets the observed strength at the
-    capture geometry, :math:`F_0 + (1 - F_0)(1 - \cos\theta_{cap})^5 = a_{obs}` (module doc)."""
-    if mode != "conductor":
-        return a_s[:, None, :]
-    a_obs = np.asarray(fresnel_mod.restore(a_s, cos_cap[:, None]))
-    k = (1.0 - np.clip(cos_cap, 0.0, 1.0))[:, None] ** 5
-    f0 = np.clip((a_obs - k) / (1.0 - k), 0.0, 1.0)
-    return np.stack([f0, np.ones_like(f0)], 1)
-
-
 def _screen_terms(nodes, w, p, n, frame, em):
     """Per screen node (M,): emitted radiance x solid angle (Eq. 1's d/D^3, quadrature weight ``w``
     included), incident directions (3 x (M,)), their cosine with ``n``, and the view direction."""
@@ -234,7 +200,7 @@ def _lobes_on_screen(wi, cos_i, wo, n, sigmas, weights, roughness, fcap, lobe, f
     cos_h = Hn_c / Hlen
     g = sum(weights[l] * _density(t2, sigmas[l], lobe) * _microfacet_factor(lobe, cos_i, cos_o, cos_d, cos_h, roughness[l])
             for l in range(len(sigmas)))
-    return jnp.where(ok[..., None], (g * jac)[..., None] * _fresnel_factor(cos_d, fcap, fresnel), 0.0)  # (M, J)
+    return jnp.where(ok[..., None], (g * jac)[..., None] * fresnel_mod.factor(cos_d, fcap, fresnel), 0.0)  # (M, J)
 
 
 def _microfacet_factor(lobe: str, cos_i, cos_o, cos_d, cos_h, roughness):
@@ -250,7 +216,7 @@ def _microfacet_factor(lobe: str, cos_i, cos_o, cos_d, cos_h, roughness):
 def _pixel(a_d, coef, sigma, gamma, n, fcap, area, p, frame, em, nodes, w, rgb, *, lobe, fresnel, do_area_spec):
     """Smooth part of one pixel over the light's nodes, Eq. (1) in screen area: Lambert (3,) and
     the lobes flagged in ``area`` (K,) (the mixture's weights, times the Fresnel terms'
-    coefficients ``coef`` (J, 3), :func:`_fresnel_coefficients`) (3,)."""
+    coefficients ``coef`` (J, 3), :func:`paper_repro.render.fresnel.coefficients`) (3,)."""
     geom, wi, cos_i, wo = _screen_terms(nodes, w, p, n, frame, em)
     lit = geom[:, None] * rgb  # (M, 3)
     dif = jnp.sum(jnp.maximum(cos_i, 0.0)[:, None] * lit, 0) / jnp.pi * a_d
@@ -295,7 +261,7 @@ def _lobe_task(s_l, r_l, n, fcap, p, frame, em, data, u, *, kind, aspect, lobe, 
     shadow = _microfacet_factor(lobe, cos_i, jnp.dot(n, wo), cos_d, jax.lax.rsqrt(1.0 + t2), r_l)
     weight = _density(t2, s_l, lobe) * shadow * (s_l * h_u) ** 2
     L = radiance(em, x, x0, d)[:, None] * lobe_light(kind, data, x, jxy, s_l * h_u, aspect)
-    val = jnp.where(ok[:, None], weight[:, None] * _fresnel_factor(cos_d, fcap, fresnel), 0.0)  # (N^2, J)
+    val = jnp.where(ok[:, None], weight[:, None] * fresnel_mod.factor(cos_d, fcap, fresnel), 0.0)  # (N^2, J)
     return jnp.einsum("nj,nc->jc", val, L)
 
 
@@ -406,12 +372,12 @@ def render_maps(maps, points, setup: Setup, light, emission: MonitorEmission | N
     sample turned), or a camera position (3,). ``fresnel``: True (Schlick restored at the new
     geometry), ``"capture"`` (frozen at the capture geometry ``setup.E``, Fig. 10 "without Fresnel"),
     False (no Fresnel factor), ``"conductor"`` (a metal's: Schlick's curve with the pixel's own
-    :math:`F_0`, module doc). ``lobe``: one of :data:`LOBES` (module doc). ``components``: return
+    :math:`F_0`) or :class:`~paper_repro.render.fresnel.Dielectric` ``(ior)`` (the exact dielectric's
+    change from the capture's strength; :mod:`paper_repro.render.fresnel`). ``lobe``: one of :data:`LOBES` (module doc). ``components``: return
     ``{"diffuse", "specular"}`` instead of their sum. Units: radiance relative to the screen's white
     at the emission peak, the model's scale (module doc).
     """
-    if fresnel not in (True, False, "capture", "conductor"):
-        raise ValueError(f"fresnel must be True, False, 'capture' or 'conductor', got {fresnel!r}")
+    fmode = fresnel_mod.mode(fresnel)
     if lobe not in LOBES:
         raise ValueError(f"lobe must be one of {LOBES}, got {lobe!r}")
     if int(chunk) != chunk or chunk < 1:
@@ -426,11 +392,8 @@ def render_maps(maps, points, setup: Setup, light, emission: MonitorEmission | N
     geo.foot(pts)  # validates: points in front of the (new) screen
     lt = as_light(light)
     kind, data, nodes, w, rgb, feature = light_parts(lt, geo.aspect, quad)
-    if fresnel == "capture":
-        wo_c = setup.view_direction(pts)
-        fcap = np.asarray(fresnel_mod.schlick(np.clip(np.sum(wo_c * m["normal"], -1), 0, 1))) / fresnel_mod.F0
-    else:
-        fcap = np.ones(P)
+    cos_cap = np.sum(setup.view_direction(pts) * m["normal"], -1)  # n . w_o towards the capture camera
+    fcap = fresnel_mod.capture_factor(cos_cap, fmode)
     dt = jnp.dtype(dtype)
     frame = tuple(jnp.asarray(v, dt) for v in (geo.T, geo.t, geo.screen_normal, geo.E))
     em = jnp.asarray(emission.as_array(), dt)
@@ -470,9 +433,8 @@ def render_maps(maps, points, setup: Setup, light, emission: MonitorEmission | N
 
     dif_out = np.zeros((P, 3))
     spec_out = np.zeros((P, 3))
-    fmode = {True: "true", False: "none"}.get(fresnel, fresnel)
     light_consts = (jnp.asarray(nodes, dt), jnp.asarray(w, dt), jnp.asarray(rgb, dt))
-    coef = _fresnel_coefficients(m["a_s"], np.sum(setup.view_direction(pts) * m["normal"], -1), fmode)  # (P, J, 3)
+    coef = fresnel_mod.coefficients(m["a_s"], cos_cap, fmode)  # (P, J, 3)
     cols = [m["a_d"], coef, m["sigma"], m["gamma"], m["normal"], fcap, area.astype(np.float64), pts]
     for flag in (False, True):  # pixels with and without wide lobes, each its own compiled variant
         sel = np.flatnonzero(area.any(1) == flag)

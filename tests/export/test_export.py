@@ -20,7 +20,7 @@ from paper_repro.export import gltf, mitsuba, textures
 from paper_repro.fit import results
 from paper_repro.model.emission import MonitorEmission
 from paper_repro.capture.setup import Setup
-from paper_repro.render import psnr
+from paper_repro.render import Disk, psnr
 from paper_repro.simulate.capture import LIGHTS, view_setups
 
 N = 16
@@ -151,8 +151,7 @@ def test_mitsuba_scene_against_the_simulators_photo(res, work, tmp_path):
 
 
 def test_mitsuba_fresnel_modes_and_arguments(res, tmp_path):
-    np.testing.assert_allclose(mitsuba.dielectric_fresnel([1.0]), 0.06, rtol=1e-9)
-    assert mitsuba.dielectric_eta() == pytest.approx(1.6488, abs=1e-4)
+    assert mitsuba.dielectric_eta() == pytest.approx(1.6488, abs=1e-4)  # the index of the paper's F0 = 0.06
     # the dielectric mode's strength reproduces the observed one at the capture geometry
     path = mitsuba.write_scene(res, tmp_path, fresnel="dielectric")
     s2 = read_photo(tmp_path / "textures" / "specular_x2.exr")
@@ -279,6 +278,11 @@ def test_cli_relight_and_its_psnr(work, res, tmp_path, capsys):
     np.testing.assert_allclose(read_photo(tmp_path / "r.exr"), own, rtol=2e-4, atol=1e-6)
     for mode in ("none", "capture"):
         assert run(capsys, *args[:-4], "--out", tmp_path / f"{mode}.exr", "--fresnel", mode)[0] == 0
+    assert run(capsys, *args[:-4], "--out", tmp_path / "d.exr", "--fresnel", "dielectric", "--ior", 1.5)[0] == 0
+    np.testing.assert_allclose(read_photo(tmp_path / "d.exr"), evaluate.relight_result(res, Disk(*LIGHTS[1]), grazing, "dielectric", None, 0.002, 0.002,
+                                                                                      1.5), rtol=2e-4, atol=1e-6)
+    refused(capsys, *args[:-4], "--out", tmp_path / "s.exr", "--ior", 1.5, match="dielectric")
+    refused(capsys, *args[:-4], "--out", tmp_path / "s.exr", "--fresnel", "dielectric", "--ior", 0.5, match="index of refraction")
     refused(capsys, *args, match="--overwrite")
     assert run(capsys, *args, "--overwrite")[0] == 0
     refused(capsys, *args[:-4], "--out", tmp_path / "photo.exr", "--overwrite", match="not a rendering")

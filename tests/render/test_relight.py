@@ -206,6 +206,40 @@ def test_conductor_fresnel_is_schlicks_curve_with_the_pixels_own_f0():
     assert new[True] > 1.4 * new["conductor"]
 
 
+def test_dielectric_fresnel_is_the_exact_dielectrics_change_from_the_capture():
+    """``fresnel=Dielectric(ior)``: the exact dielectric reflectance (against the simulator's own,
+    Cook and Torrance's form, to 1e-6); at the capture camera the lobe renders the strength the fit
+    saw (as Schlick's mode, within 0.2 %; measured 0.02 %), at a grazing view the simulator's lobe
+    with the exact dielectric Fresnel of index 1.5 by brute force (within 1 %; measured 0.5 %), which
+    Schlick's at F0 = 0.06 misses by 30 %."""
+    from paper_repro.render.fresnel import Dielectric, dielectric_fresnel
+    from paper_repro.simulate import brdf
+    from paper_repro.simulate.capture import grazing
+
+    c = np.linspace(0.01, 1.0, 50)
+    for ior in (1.3, 1.5, 1.6488):
+        np.testing.assert_allclose(dielectric_fresnel(c, ior), brdf.fresnel_dielectric(c, ior), rtol=1e-5, atol=1e-7)
+    with pytest.raises(ValueError, match="index of refraction"):
+        Dielectric(0.8)
+    law, ior, a_1 = brdf.Fresnel.dielectric(1.5), 1.5, 0.5
+    view = grazing(ST, 15.0)
+    p = np.array([0.0, 0.0, 0.0])
+    kw = dict(lobe="ggx", components=True, dtype=np.float64)
+
+    def maps_of(n):  # the fit's a_s of what the capture camera saw of a lobe of strength a_1 at normal incidence
+        cos_c = float(n @ _unit(ST.E - p))
+        return _maps(0.0, float(fresnel.cancel(a_1 * float(law.factor(cos_c)), cos_c)), 0.01, 1.3, n)
+
+    modes = (True, Dielectric(ior))
+    at = [render.render_maps(maps_of(_normal_to(p, (0.0, 0.0))), p[None], ST, DISKS[0], fresnel=f, **kw)["specular"][0, 0] for f in modes]
+    assert at[1] == pytest.approx(at[0], rel=2e-3)
+    n = _normal_to(p, (0.0, 0.0), view)
+    new = [render.render_maps(maps_of(n), p[None], ST, DISKS[0], view=view, fresnel=f, **kw)["specular"][0, 0] for f in modes]
+    ref = a_1 * _brute(p, n, DISKS[0], 1500, 0.01, 1.3, st=view, lobe="ggx", law=law)
+    assert new[1] == pytest.approx(ref, rel=0.01)
+    assert abs(new[0] / ref - 1) > 0.2
+
+
 def test_fresnel_at_grazing_view():
     from paper_repro.simulate.capture import grazing  # geometry only: the renderer itself never imports simulate
 
