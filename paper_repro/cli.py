@@ -337,7 +337,7 @@ def _export(args) -> int:
 
     out = output(args.out, "textures", args.overwrite, inputs=(args.result,))
     mitsuba_only = {"--fresnel": args.fresnel, "--camera": args.camera, "--disk": args.disk, "--black-level": args.black_level,
-                    "--emission": args.emission, "--width": args.width, "--spp": args.spp}
+                    "--emission": args.emission, "--width": args.width, "--spp": args.spp, "--ior": args.ior}
     given = [k for k, v in mitsuba_only.items() if v is not None] + (["--rectified"] if args.rectified else [])
     if args.format != "mitsuba" and given:
         raise UserError(f"{', '.join(given)} only apply to --format mitsuba")
@@ -361,7 +361,7 @@ def _export(args) -> int:
         path = mitsuba.write_scene(res, out, fresnel=args.fresnel or "dielectric", view=_camera(args.camera), light=_disk(args.disk),
                                    black_level=args.black_level or 0.0, emission=args.emission or "profile",
                                    camera="rectified" if args.rectified else "perspective", width=args.width, spp=args.spp or 64,
-                                   overwrite=args.overwrite)
+                                   overwrite=args.overwrite, ior=args.ior)
     except ValueError as exc:  # the light or the camera: the arguments'
         raise UserError(str(exc)) from None
     print(f"wrote {path} (render: mitsuba {path}, variant scalar_rgb)")
@@ -536,7 +536,10 @@ def _parser() -> argparse.ArgumentParser:
     x.add_argument("--format", choices=("exr", "mitsuba", "gltf"), default="exr",
                    help="exr: linear EXR textures (default); mitsuba: scene.xml and textures/; gltf: sample.gltf, sample.bin and PNGs")
     x.add_argument("--fresnel", choices=("dielectric", "none", "capture"), default=None,
-                   help="mitsuba: the lobes' Fresnel: exact dielectric F0 = 0.06 relative to the capture's (default), none, or the capture's frozen")
+                   help="mitsuba: the lobes' Fresnel: exact dielectric (index --ior, default 1.6488: F0 = 0.06) relative to the capture's "
+                   "(default), none, or the capture's frozen")
+    x.add_argument("--ior", type=float, default=None,
+                   help="mitsuba, with the dielectric Fresnel: the material's index of refraction (1.5 for most plastics; default 1.6488)")
     x.add_argument("--camera", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
                    help="mitsuba: camera position in world units (default: the capture's camera)")
     x.add_argument("--disk", type=float, nargs=3, default=None, metavar=("CX", "CY", "R"),

@@ -19,19 +19,20 @@ folder:
   with ``to_uv`` = (u, 1 - v), so that the textures keep the project's orientation (row 0 = +y);
   the rectangle's tangent frame is (+x, +y, +z), the tangent space of ``normal_tangent``.
 * **Fresnel** (``fresnel``): ``"dielectric"`` (default): the lobes are ``roughconductor`` with
-  the real index :math:`\eta = (1 + \sqrt{F_0})/(1 - \sqrt{F_0}) = 1.6488` and ``k = 0``, i.e.
-  the exact unpolarised dielectric Fresnel reflectance :math:`F_\eta(\omega_i\cdot h)`,
-  :math:`F_\eta(0°) = F_0 = 0.06`, and ``s`` = :math:`a_{obs}/F_\eta(\theta_{cap})`, the
-  observed strength (``a_s_observed``) with *this* Fresnel's factor at the capture geometry
-  divided out (:math:`\cos\theta_{cap} = n\cdot\omega_o` at the capture camera): the capture view
-  renders the strength the capture saw, new geometries Fresnel's change from it, as the
-  renderer's ``fresnel=True`` does with Schlick's :math:`F` (Sec. 5.2-5.3). Schlick's curve at
-  :math:`F_0 = 0.06` is not that of any index (Schlick's is 13 % below the exact one at 45
-  degrees, 21 % at 60), so the two agree where the new incidence angle is near the capture's and differ
-  by the ratio of the curves' changes elsewhere; ``"none"``: ``material = "none"``
-  (:math:`F = 1`) and ``s`` = :math:`a_s` (the renderer's ``fresnel=False``); ``"capture"``:
-  :math:`F = 1` and ``s`` = ``a_s_observed``, the capture's strength frozen
-  (``fresnel="capture"``, Fig. 10's "without Fresnel").
+  a real index :math:`\eta` and ``k = 0``, i.e. the exact unpolarised dielectric Fresnel
+  reflectance :math:`F_\eta(\omega_i\cdot h)`: by default :math:`\eta = (1 + \sqrt{F_0})/(1 -
+  \sqrt{F_0}) = 1.6488`, :math:`F_\eta(0°) = F_0 = 0.06`, or the material's own (``ior``, e.g.
+  1.5 for a plastic); ``s`` = :math:`a_{obs}/F_\eta(\theta_{cap})`, the observed strength
+  (``a_s_observed``) with *this* Fresnel's factor at the capture geometry divided out
+  (:math:`\cos\theta_{cap} = n\cdot\omega_o` at the capture camera): the capture view renders
+  the strength the capture saw, new geometries the dielectric's change from it, as the renderer's
+  ``fresnel=Dielectric(ior)`` does (:mod:`paper_repro.render.fresnel`; Schlick's curve at
+  :math:`F_0 = 0.06`, the renderer's ``fresnel=True``, is no index's: 13 % below the exact one at
+  45 degrees, 21 % at 60); ``"none"``: ``material = "none"`` (:math:`F = 1`) and ``s`` =
+  :math:`a_s` (the renderer's ``fresnel=False``); ``"capture"``: :math:`F = 1` and ``s`` =
+  ``a_s_observed``, the capture's strength frozen (``fresnel="capture"``, Fig. 10's "without
+  Fresnel"). :func:`round_trip` renders the project's side in the scene's own law
+  (:func:`render_fresnel`).
 * **the light**: the capture's screen (``T``, ``t``, its size :math:`2\pi \times 2\pi/a`) as a
   ``rectangle`` with an ``area`` emitter facing the sample, full white; or, with ``light`` a
   :class:`~paper_repro.render.Disk`, a ``disk`` emitter on the screen plane (and the rest of the
@@ -53,8 +54,8 @@ folder:
 **How exact the mapping is** (the model's BRDF against Mitsuba's): the project's renderer's
 default lobe (:mod:`paper_repro.render`, ``lobe="microfacet"``) is this BSDF's Beckmann lobe,
 :math:`f_s = D\,G\,F/(4\cos\theta_i\cos\theta_o)` per lobe, Smith's :math:`G` by Walter et al.'s
-rational fit (within 0.5 % of the exact one Mitsuba evaluates) and Schlick's :math:`F` against
-the dielectric's (above). ``lobe="gaussian"`` and ``"blinn"`` (App. C's normalised half-vector
+rational fit (within 0.5 % of the exact one Mitsuba evaluates), and the same Fresnel law
+(:func:`render_fresnel`). ``lobe="gaussian"`` and ``"blinn"`` (App. C's normalised half-vector
 density, without :math:`G` and the half-vector factor) differ from it by
 :math:`(n\cdot h)\cos\theta_o/((\omega_o\cdot h)\,G)`, large far from the mirror direction at
 grazing views. Mitsuba's
@@ -81,25 +82,36 @@ from ..model.emission import MonitorEmission
 from ..model.fresnel import F0
 from ..capture.setup import SampleGrid, Setup
 from ..render import MAP_NAMES, Disk, as_light, psnr, render_maps
-from ..render.fresnel import dielectric_eta, dielectric_fresnel
+from ..render.fresnel import Dielectric, dielectric_fresnel
 from . import textures as tx
 
 FRESNEL_MODES = ("dielectric", "none", "capture")
 """Mitsuba Fresnel modes (module doc) -> :func:`paper_repro.render.render_maps`'s ``fresnel``."""
-RENDER_FRESNEL = {"dielectric": True, "none": False, "capture": "capture"}
+RENDER_FRESNEL = {"dielectric": Dielectric(), "none": False, "capture": "capture"}
 CAMERAS = ("perspective", "rectified")
 EMISSIONS = ("profile", "flat")
 
 
-def capture_fresnel(ds) -> np.ndarray:
-    """(N, N): :func:`paper_repro.render.fresnel.dielectric_fresnel` at the capture geometry's mirror configuration,
-    cos = n . omega_o towards the capture camera at each pixel centre (as the fit's Fresnel
-    cancellation, :func:`paper_repro.fit.maps`)."""
+def render_fresnel(fresnel: str, ior: float | None = None):
+    """The renderer's mode (:func:`paper_repro.render.render_maps`'s ``fresnel``) of the scene's
+    Fresnel mode ``fresnel`` (:data:`FRESNEL_MODES`): for ``"dielectric"`` the exact dielectric of
+    index ``ior`` (default 1.6488, :class:`~paper_repro.render.Dielectric`), the scene's own law."""
+    if fresnel not in FRESNEL_MODES:
+        raise ValueError(f"fresnel must be one of {FRESNEL_MODES}, got {fresnel!r}")
+    if ior is not None and fresnel != "dielectric":
+        raise ValueError(f"an index of refraction ({ior}) goes with the dielectric Fresnel mode, not {fresnel!r}")
+    return Dielectric(ior) if ior is not None else RENDER_FRESNEL[fresnel]
+
+
+def capture_fresnel(ds, ior: float | None = None) -> np.ndarray:
+    """(N, N): :func:`paper_repro.render.fresnel.dielectric_fresnel` of index ``ior`` (default
+    1.6488) at the capture geometry's mirror configuration, cos = n . omega_o towards the capture
+    camera at each pixel centre (as the fit's Fresnel cancellation, :func:`paper_repro.fit.maps`)."""
 
     N = ds.sizes["x"]
     pts = SampleGrid(tx.sample_size_units(ds), N).points().reshape(-1, 3)
     wo = Setup.from_dict(ds.attrs["setup"]).view_direction(pts)
-    return np.asarray(dielectric_fresnel(np.sum(wo * ds.normal.values.reshape(-1, 3), -1)), np.float64).reshape(N, N)
+    return np.asarray(dielectric_fresnel(np.sum(wo * ds.normal.values.reshape(-1, 3), -1), ior), np.float64).reshape(N, N)
 
 
 SCENE_FILES = ("scene.xml",) + tuple(f"textures/{n}.exr" for n in ("diffuse_x2", "specular_x2", "alpha_1", "alpha_2", "normal_tangent",
@@ -191,18 +203,18 @@ def _camera_xml(geo: Setup, size: float, camera: str, width: int, spp: int) -> t
 
 def write_scene(ds, out_dir, *, fresnel: str = "dielectric", view=None, light=None, black_level: float = 0.0,
                 emission: str = "profile", camera: str = "perspective", width: int | None = None, spp: int = 64,
-                filter_type: str = "bilinear", overwrite: bool = False) -> Path:
+                filter_type: str = "bilinear", overwrite: bool = False, ior: float | None = None) -> Path:
     """Write ``scene.xml`` and ``textures/`` for result ``ds`` into ``out_dir`` (module doc);
     returns the XML's path. ``view``: None (the capture's camera and screen), a :class:`Setup`
     or a camera position (3,). ``light``: None (the whole screen white) or a
     :class:`~paper_repro.render.Disk` (or ``(cx, cy, r)``) on black, the rest of the screen at
     ``black_level``. ``width``: image width in pixels (default: the result's resolution).
     ``filter_type``: the textures' lookup (``"bilinear"``, or ``"nearest"``: each pixel's maps
-    constant over it, as the project's renderer sees them). Existing files of :data:`SCENE_FILES`
-    are replaced only with ``overwrite``."""
+    constant over it, as the project's renderer sees them). ``ior``: with ``fresnel="dielectric"``,
+    the lobes' index of refraction (default 1.6488, that of :math:`F_0 = 0.06`; 1.5 for most
+    plastics). Existing files of :data:`SCENE_FILES` are replaced only with ``overwrite``."""
 
-    if fresnel not in FRESNEL_MODES:
-        raise ValueError(f"fresnel must be one of {FRESNEL_MODES}, got {fresnel!r}")
+    law = render_fresnel(fresnel, ior)
     if camera not in CAMERAS or emission not in EMISSIONS or filter_type not in ("bilinear", "nearest"):
         raise ValueError(f"camera must be one of {CAMERAS}, emission one of {EMISSIONS}, filter_type bilinear or nearest")
     if not (0 <= black_level < 1):
@@ -228,7 +240,7 @@ def write_scene(ds, out_dir, *, fresnel: str = "dielectric", view=None, light=No
 
     em = MonitorEmission(**ds.attrs["emission"])
     size = tx.sample_size_units(ds)
-    strength = {"dielectric": lambda: ds.a_s_observed.values / capture_fresnel(ds)[..., None], "none": lambda: ds.a_s.values,
+    strength = {"dielectric": lambda: ds.a_s_observed.values / capture_fresnel(ds, law.ior)[..., None], "none": lambda: ds.a_s.values,
                 "capture": lambda: ds.a_s_observed.values}[fresnel]()
     a1, a2 = (tx.beckmann_alpha(s) for s in tx.lobe_widths(ds.sigma.values, ds.gamma.values))
     tex = {"diffuse_x2": 2 * ds.a_d.values, "specular_x2": 2 * strength, "alpha_1": a1, "alpha_2": a2,
@@ -236,7 +248,7 @@ def write_scene(ds, out_dir, *, fresnel: str = "dielectric", view=None, light=No
     for name, img in tex.items():
         tx.write_exr(out_dir / "textures" / f"{name}.exr", img, {"comments": f"paper-repro Mitsuba scene texture {name}"})
 
-    cond = (f'<float name="eta" value="{dielectric_eta():.9g}"/><float name="k" value="0"/>' if fresnel == "dielectric"
+    cond = (f'<float name="eta" value="{law.ior:.9g}"/><float name="k" value="0"/>' if fresnel == "dielectric"
             else '<string name="material" value="none"/>')
     dist = "ggx" if scene_lobe(ds) == "ggx" else "beckmann"
     lobe = lambda a: (f'<bsdf type="roughconductor"><string name="distribution" value="{dist}"/>{cond}'
@@ -353,13 +365,14 @@ def scene_lobe(ds) -> str:
 
 
 def own_rendering(ds, view=None, light=(0.0, 0.0, 0.5), fresnel: str = "dielectric", emission: str = "flat",
-                  lobe: str | None = None, supersample: int = 4, black_level: float = 0.0) -> np.ndarray:
+                  lobe: str | None = None, supersample: int = 4, black_level: float = 0.0, ior: float | None = None) -> np.ndarray:
     """The project's renderer (:func:`paper_repro.render.render_maps`) of the same maps, camera and
     light as :func:`write_scene` with ``camera="rectified"``, ``filter_type="nearest"`` and width
     N: each pixel the mean over ``supersample`` x ``supersample`` points spread over it (Mitsuba's
     box filter), its maps constant over it. ``emission="flat"``: a uniform screen (no angular
     profile), as Mitsuba's ``flat``; ``"profile"``: the monitor calibration's per-point profile.
-    ``lobe``: the renderer's (default: the scene's, :func:`scene_lobe`)."""
+    ``lobe``: the renderer's (default: the scene's, :func:`scene_lobe`); the scene's Fresnel law
+    (:func:`render_fresnel`)."""
 
     setup = Setup.from_dict(ds.attrs["setup"])
     geo = view_of(ds, view)
@@ -377,7 +390,7 @@ def own_rendering(ds, view=None, light=(0.0, 0.0, 0.5), fresnel: str = "dielectr
     maps = {k: np.repeat(ds[k].values.reshape(N * N, -1), K * K, axis=0).reshape((N * N * K * K,) + ds[k].shape[2:])
             for k in MAP_NAMES}
     # fresnel="capture": paper_repro.render freezes the capture's factor on a_s, i.e. renders a_s_observed
-    kw = dict(emission=em, view=geo, fresnel=RENDER_FRESNEL[fresnel], lobe=lobe or scene_lobe(ds))
+    kw = dict(emission=em, view=geo, fresnel=render_fresnel(fresnel, ior), lobe=lobe or scene_lobe(ds))
     img = render_maps(maps, pts, setup, light, **kw)
     if black_level > 0:
         glow = render_maps(maps, pts, setup, np.ones((9, 16)), **kw)
@@ -386,16 +399,17 @@ def own_rendering(ds, view=None, light=(0.0, 0.0, 0.5), fresnel: str = "dielectr
 
 
 def round_trip(ds, out_dir, view=None, light=(0.0, 0.0, 0.5), fresnel: str = "dielectric", spp: int = 256,
-               supersample: int = 4, lobe: str | None = None, emission: str = "flat", overwrite: bool = True) -> dict:
+               supersample: int = 4, lobe: str | None = None, emission: str = "flat", overwrite: bool = True,
+               ior: float | None = None) -> dict:
     """The exported scene (rectified camera at the view's ``E``, nearest texture lookups,
     ``light`` on the view's screen) rendered by Mitsuba against :func:`own_rendering` of the same
     maps: ``{"psnr_db", "mitsuba", "own", "scene"}`` (PSNR over the image, peak = the own
     rendering's maximum)."""
 
     path = write_scene(ds, out_dir, fresnel=fresnel, view=view, light=light, emission=emission, camera="rectified",
-                       spp=spp, filter_type="nearest", overwrite=overwrite)
+                       spp=spp, filter_type="nearest", overwrite=overwrite, ior=ior)
     mit = render_scene(path)
-    own = own_rendering(ds, view, light, fresnel, emission, lobe, supersample)
+    own = own_rendering(ds, view, light, fresnel, emission, lobe, supersample, ior=ior)
     return {"psnr_db": float(psnr(mit, own)), "mitsuba": mit, "own": own, "scene": path}
 
 
@@ -419,6 +433,6 @@ def photo_comparison(result, truth, out_dir, view: str = "rotated90", light: int
     pts = SampleGrid(tx.sample_size_units(result), N).points().reshape(-1, 3)
     room = at["camera"]["ambient"] * result.attrs["emission"]["c_E"] * (result.a_d.values + 0.05 * result.a_s.values)
     mit = render_points(path, pts, geo.E, spp).reshape(N, N, 3) + room
-    own = relight_renderings(result, truth, fresnel=RENDER_FRESNEL[fresnel])[v, light]
+    own = relight_renderings(result, truth, fresnel=render_fresnel(fresnel))[v, light]
     photo = truth.relight.values[v, light]
     return {"psnr_mitsuba_db": float(psnr(mit, photo)), "psnr_own_db": float(psnr(own, photo)), "mitsuba": mit, "own": own, "photo": photo}

@@ -151,7 +151,7 @@ def test_mitsuba_scene_against_the_simulators_photo(res, work, tmp_path):
 
 
 def test_mitsuba_fresnel_modes_and_arguments(res, tmp_path):
-    assert mitsuba.dielectric_eta() == pytest.approx(1.6488, abs=1e-4)  # the index of the paper's F0 = 0.06
+    assert mitsuba.RENDER_FRESNEL["dielectric"].ior == pytest.approx(1.6488, abs=1e-4)  # the index of the paper's F0 = 0.06
     # the dielectric mode's strength reproduces the observed one at the capture geometry
     path = mitsuba.write_scene(res, tmp_path, fresnel="dielectric")
     s2 = read_photo(tmp_path / "textures" / "specular_x2.exr")
@@ -167,6 +167,14 @@ def test_mitsuba_fresnel_modes_and_arguments(res, tmp_path):
         mitsuba.write_scene(res, tmp_path / "x", light=(3.0, 0.0, 0.5))
     with pytest.raises(ValueError, match="fresnel"):
         mitsuba.write_scene(res, tmp_path / "x", fresnel="schlick")
+    # a plastic's index: its Fresnel in the scene, the observed strength still met at the capture
+    path = mitsuba.write_scene(res, tmp_path / "ior", ior=1.5)
+    assert '<float name="eta" value="1.5"/>' in path.read_text()
+    s15 = read_photo(tmp_path / "ior" / "textures" / "specular_x2.exr")
+    np.testing.assert_allclose(s15 / 2 * mitsuba.capture_fresnel(res, 1.5)[..., None], res.a_s_observed.values, rtol=1e-5)
+    assert np.all(s15[res.a_s_observed.values > 0] > s2[res.a_s_observed.values > 0])  # F_1.5 < F_1.6488 at the capture
+    with pytest.raises(ValueError, match="dielectric"):
+        mitsuba.write_scene(res, tmp_path / "y", fresnel="none", ior=1.5)
 
 
 def test_a_ggx_fit_exports_ggx_lobes(res, tmp_path):
@@ -260,6 +268,9 @@ def test_cli_export_formats(work, tmp_path, capsys):
     refused(capsys, "export", r, "--out", tmp_path / "x", "--format", "mitsuba", "--disk", 3, 0, 1, match="within the screen")
     refused(capsys, "export", r, "--out", tmp_path / "x", "--format", "mitsuba", "--camera", 0, 0, -1, match="above the sample plane")
     refused(capsys, "export", r, "--out", tmp_path / "x", "--format", "mitsuba", "--spp", 0, match="--spp")
+    refused(capsys, "export", r, "--out", tmp_path / "x", "--format", "mitsuba", "--fresnel", "none", "--ior", 1.5, match="dielectric")
+    refused(capsys, "export", r, "--out", tmp_path / "x", "--format", "mitsuba", "--ior", 0.5, match="index of refraction")
+    refused(capsys, "export", r, "--out", tmp_path / "x", "--ior", 1.5, match="only apply to --format mitsuba")
     refused(capsys, "export", r, "--out", tmp_path / "x", "--format", "mitsuba", "--black-level", 0.01, match="--disk")
     refused(capsys, "export", r, "--out", r / "inside", "--format", "gltf", match="input")
 
