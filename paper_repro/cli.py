@@ -292,7 +292,10 @@ def _fit(args) -> int:
     cfg = FitConfig() if args.per_pixel_size is None else FitConfig(high_res=(args.per_pixel_size, FitConfig().high_res[1]))
     if args.basic_restarts:
         cfg = dataclasses.replace(cfg, lobe_fraction=None, refit_cost=None, flat_restarts=False, neighbour_restarts=False)
-    cfg = dataclasses.replace(cfg, lobe=args.lobe)
+    try:
+        cfg = dataclasses.replace(cfg, lobe=args.lobe, ior=args.ior)
+    except ValueError as exc:
+        raise UserError(f"--ior: {exc}") from None
     stage_plan(ds.sizes["y"], cfg)
     client = None if args.scheduler is None else _connect(args.scheduler)
     try:
@@ -518,6 +521,9 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--lobe", choices=("microfacet", "ggx", "app_c"), default="microfacet",  # model.SPECULAR_LOBES
                    help="the model's specular lobe: Beckmann microfacet (default), GGX (heavier tails: plastics, metals), "
                    "or App. C's Gaussians (the paper's)")
+    f.add_argument("--ior", type=float, default=None,
+                   help="the material's index of refraction, if known (1.5 for most plastics): the exact dielectric's Fresnel "
+                   "across the lobe (default: Schlick's at F0 = 0.06, the paper's); relight with --fresnel dielectric --ior too")
     f.add_argument("--force-monitor", action="store_true", help="use a monitor calibration made on another (or an unrecorded) screen")
     f.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                    help="run the per-pixel stage on the dask.distributed cluster of this scheduler (default: local threads)")

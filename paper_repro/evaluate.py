@@ -403,16 +403,17 @@ def truth_result(truth: xr.Dataset, emission, theta=None, lobe: str = FitConfig(
     return results.result_dataset(maps(theta, measurements(truth)), truth.x.values, truth.y.values, attrs)
 
 
-def from_truth(truth: xr.Dataset, emission, iterations: int = 20, more=(), lobe: str = FitConfig().lobe) -> dict:
+def from_truth(truth: xr.Dataset, emission, iterations: int = 20, more=(), lobe: str = FitConfig().lobe,
+               ior: float | None = None) -> dict:
     """:func:`map_metrics` of the per-pixel stage (:func:`paper_repro.fit.fit_pixels`, no
     searches) started at the truth and run ``iterations`` LM steps at the data resolution: the
     minimum the per-pixel objective has near the truth for this capture's noise; with its relit
     PSNR per view (``relight_psnr_db``, the worst light: what the capture's data can tell a new
     view, e.g. nothing of a lobe that never reflects the screen). With ``more``, captures of
     other screen placements, the joint objective's (:func:`paper_repro.fit.placements.refine`).
-    ``lobe``: the model's specular lobe (``FitConfig.lobe``)."""
+    ``lobe``, ``ior``: the model's specular lobe and Fresnel law (``FitConfig.lobe``, ``FitConfig.ior``)."""
 
-    cfg = FitConfig(refit_fraction=None, lobe=lobe)
+    cfg = FitConfig(refit_fraction=None, lobe=lobe, ior=ior)
     m, start = measurements(truth, cfg.saturation), truth_theta(truth)
     if more:
         placements.check_placements(truth, more)

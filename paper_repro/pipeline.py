@@ -71,19 +71,28 @@ def _mtime(path: Path) -> float:
 
 @dataclass(frozen=True)
 class Workspace:
-    """Where a figure run keeps its captures and results, at which size, and the specular lobe its
-    fits use (``FitConfig.lobe``; results of another than the default are kept apart, ``+LOBE``)."""
+    """Where a figure run keeps its captures and results, at which size, the specular lobe its
+    fits use (``FitConfig.lobe``; results of another than the default are kept apart, ``+LOBE``),
+    and whether they are told an exact dielectric sample's index of refraction (``known_ior``:
+    ``FitConfig.ior``, as the user of a real capture may know the material; kept apart, ``+ior``)."""
 
     size: int = 128
     data: Path = ROOT / "data"
     results: Path = ROOT / "results"
     progress: bool = False
     lobe: str = FitConfig().lobe
+    known_ior: bool = False
 
-    @property
-    def config(self) -> FitConfig:
-        """The fit's settings: the defaults with this workspace's lobe."""
-        return FitConfig(lobe=self.lobe)
+    def config(self, name: str) -> FitConfig:
+        """The fit's settings of sample ``name``: the defaults with this workspace's lobe, and with
+        ``known_ior`` the sample's index of refraction (:meth:`ior`)."""
+        return FitConfig(lobe=self.lobe, ior=self.ior(name))
+
+    def ior(self, name: str) -> float | None:
+        """The index of refraction the fits of sample ``name`` are told: with ``known_ior``, that of
+        an exact dielectric sample (PLASTIC's and LAYERED's 1.5), else None."""
+        law = samples.make(name, 8).material.fresnel
+        return law.eta[0] if self.known_ior and law.kind == "dielectric" else None
 
     @classmethod
     def from_env(cls, progress: bool = False) -> Workspace:
@@ -106,9 +115,11 @@ class Workspace:
     def key(self, name: str, placements=()) -> str:
         """``name``, with ``+NAME`` for each other screen placement of the fit (its
         :attr:`~paper_repro.capture.setup.Placement.name`: ``+screen90``, ``+tilt-25``), then
-        ``+LOBE`` for a lobe other than the default (``+ggx``)."""
+        ``+LOBE`` for a lobe other than the default (``+ggx``), then ``+ior`` for a fit told the
+        sample's index of refraction (:meth:`ior`)."""
         lobe = "" if self.lobe == FitConfig().lobe else f"+{self.lobe}"
-        return name + "".join(f"+{Placement.parse(p).name}" for p in placements) + lobe
+        ior = "" if self.ior(name) is None else "+ior"
+        return name + "".join(f"+{Placement.parse(p).name}" for p in placements) + lobe + ior
 
     def result_path(self, name: str, placements=()) -> Path:
         return self.results / f"{self.key(name, placements)}_{self.size}.zarr"
@@ -193,7 +204,7 @@ class Workspace:
         if self.result_stale(name, placements):
             self._say(f"fitting {self.key(name, placements)}")
             path.parent.mkdir(parents=True, exist_ok=True)
-            reconstruct(ds, emission, self.config, out=path, overwrite=True, progress=self.progress, more=more)
+            reconstruct(ds, emission, self.config(name), out=path, overwrite=True, progress=self.progress, more=more)
         return open_result(path)
 
     def result_stale(self, name: str, placements=()) -> str | None:
@@ -207,7 +218,7 @@ class Workspace:
         made_from = [self.capture_path(name), self.monitor_path(self.screen(name))] + [self.placement_path(name, a) for a in placements]
         if _mtime(path) < max(_mtime(p) for p in made_from):
             return "older than its capture or calibration"
-        settings = json.loads(json.dumps(self.config.as_dict(), default=str))
+        settings = json.loads(json.dumps(self.config(name).as_dict(), default=str))
         attrs = open_result(path).attrs
         if attrs.get("settings") != settings:
             return "other settings"

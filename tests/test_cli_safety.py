@@ -294,6 +294,8 @@ def test_a_monitor_calibration_of_another_screen_or_kind_is_refused(work, tmp_pa
     other = tmp_path / "laptop.json"
     calibration.save_emission(EMISSION, other, setup=laptop().as_dict())
     refused(capsys, "fit", work / "cap.zarr", "--monitor", other, "--out", tmp_path / "r.zarr", *FIT, match="another screen")
+    refused(capsys, "fit", work / "cap.zarr", "--monitor", work / "monitor.json", "--out", tmp_path / "r.zarr", *FIT, "--ior", 0.5,
+            match="index of refraction")
     unknown = tmp_path / "unrecorded.json"
     calibration.save_emission(EMISSION, unknown)
     refused(capsys, "fit", work / "cap.zarr", "--monitor", unknown, "--out", tmp_path / "r.zarr", *FIT, match="--force-monitor")

@@ -91,7 +91,10 @@ def test_truth_theta_carries_the_samples_own_fresnel(fitted, tmp_path):
     law at the capture geometry: Schlick's with F0 = 0.06 for the paper's samples, the exact
     dielectric's for PLASTIC, whose truth's maps then relight its capture view as its photos show
     it (measured at 16 x 16: 40.9 dB, against 25.1 dB with Schlick's factor), and relit by the
-    renderer's exact dielectric of its index its grazing view too (37.5 dB, against 29.8 with Schlick's)."""
+    renderer's exact dielectric of its index its grazing view too (37.5 dB, against 29.8 with Schlick's);
+    the per-pixel fit from the truth told that index (``FitConfig.ior``) draws its law across the lobe
+    and relights every view better (measured: capture / rot 90 / rot 180 / grazing 43.2 / 37.8 /
+    44.7 / 35.6 -> 48.2 / 48.8 / 49.3 / 38.0 dB)."""
     from paper_repro import model
     from paper_repro.capture.readers import sample_points, setup_of
     from paper_repro.model import fresnel
@@ -126,3 +129,6 @@ def test_truth_theta_carries_the_samples_own_fresnel(fitted, tmp_path):
                for f in (render.Dielectric(1.5), True)}
     print(f"PLASTIC 16 x 16, truth's maps at grazing: dielectric 1.5 {grazing[render.Dielectric(1.5)]:.1f} dB, Schlick {grazing[True]:.1f} dB")
     assert grazing[render.Dielectric(1.5)] > grazing[True] + 5.0
+    # the fit told the index (FitConfig.ior) draws that law across the lobe too: its from-truth floor rises
+    floors = {ior: evaluate.from_truth(pla, emission, lobe="ggx", ior=ior)["relight_psnr_db"] for ior in (None, 1.5)}
+    assert floors[1.5]["capture"] > floors[None]["capture"] + 3.0 and all(floors[1.5][v] > floors[None][v] + 1.0 for v in floors[None])

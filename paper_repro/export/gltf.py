@@ -43,7 +43,7 @@ import numpy as np
 
 from ..model.fresnel import F0
 from . import textures as tx
-from ..render.fresnel import dielectric_eta
+from ..model.fresnel import dielectric_eta
 
 GLTF_FILES = ("sample.gltf", "sample.bin", "textures/base_color.png", "textures/metallic_roughness.png", "textures/normal.png",
               "textures/specular_color.png")

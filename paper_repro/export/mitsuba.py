@@ -82,7 +82,8 @@ from ..model.emission import MonitorEmission
 from ..model.fresnel import F0
 from ..capture.setup import SampleGrid, Setup
 from ..render import MAP_NAMES, Disk, as_light, psnr, render_maps
-from ..render.fresnel import Dielectric, dielectric_fresnel
+from ..model.fresnel import dielectric_fresnel
+from ..render.fresnel import Dielectric
 from . import textures as tx
 
 FRESNEL_MODES = ("dielectric", "none", "capture")
@@ -104,7 +105,7 @@ def render_fresnel(fresnel: str, ior: float | None = None):
 
 
 def capture_fresnel(ds, ior: float | None = None) -> np.ndarray:
-    """(N, N): :func:`paper_repro.render.fresnel.dielectric_fresnel` of index ``ior`` (default
+    """(N, N): :func:`paper_repro.model.fresnel.dielectric_fresnel` of index ``ior`` (default
     1.6488) at the capture geometry's mirror configuration, cos = n . omega_o towards the capture
     camera at each pixel centre (as the fit's Fresnel cancellation, :func:`paper_repro.fit.maps`)."""
 

@@ -380,7 +380,7 @@ def refit_pixels(ds, emission: MonitorEmission, pixels, theta, iterations: int, 
     m = measurements(ds, cfg.saturation)
     Z = m.Z.reshape(-1, *m.Z.shape[2:])[pixels]
     mask = m.mask.reshape(-1, *m.mask.shape[2:])[pixels]
-    pre = model.precompute(m.setup, m.points.reshape(-1, 3)[pixels], emission, m.frequencies, dtype=jnp.float32, lobe=cfg.lobe)
+    pre = model.precompute(m.setup, m.points.reshape(-1, 3)[pixels], emission, m.frequencies, dtype=jnp.float32, lobe=cfg.lobe, ior=cfg.ior)
     data = lm.make_data(Z, mask, cfg.data_weight, lm.white_dc(pre))
     th, _ = lm.lm_pixels(jnp.asarray(theta, jnp.float32), data, pre, lm.Priors.of(cfg.point_priors), iterations, frozen=tuple(frozen))
     r = model.spectrum(th, pre) - data.Z

@@ -52,6 +52,11 @@ class FitConfig:
                                     Beckmann microfacet lobe's moments (this project's default);
                                     ``"ggx"``: two GGX lobes as eight Gaussians (this project's,
                                     :data:`paper_repro.model.SPECULAR_LOBES`)
+    ``ior``               both      the Fresnel law across the microfacet lobe: None, Schlick's at
+                                    ``F0`` = 0.06 (the paper's Sec. 5.2); a number, the exact
+                                    dielectric of that index (this project's, for a material its
+                                    user knows: 1.5 for most plastics; relight it with
+                                    ``render.Dielectric`` of the same index)
     ====================  ========  ===============================================================
 
     The restarts are described in :func:`paper_repro.fit.restarts.fit_pixels`; what each buys on
@@ -81,9 +86,12 @@ class FitConfig:
     placement_tolerance: float = 1e-4
     horizon_fraction: float | None = 0.05
     lobe: str = "microfacet"
+    ior: float | None = None
 
     def __post_init__(self):
         model.lobe_strength(self.lobe)  # ValueError for an unknown lobe
+        if self.ior is not None and not (isinstance(self.ior, (int, float)) and 1 < self.ior < 10):
+            raise ValueError(f"ior: the material's index of refraction, a number above 1 (1.5 for most plastics), got {self.ior!r}")
 
     @classmethod
     def paper(cls, **changes) -> "FitConfig":

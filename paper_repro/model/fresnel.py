@@ -5,11 +5,19 @@ The paper assumes a dielectric of index of refraction about 1.65,
 the Fresnel effect baked into the observed lobe by dividing the specular albedo
 by Schlick's prediction at the capture geometry; renderings reintroduce it for
 new views (Sec. 5.2, 5.3, Fig. 10).
+
+Beside Schlick's curve, the exact unpolarised reflectance of a dielectric of a known index
+(:func:`dielectric_fresnel`, this project's): the Fresnel law of a fit told the material's index
+(``FitConfig.ior``, :func:`ratio`) and of the renderer's and the Mitsuba export's dielectric mode
+(:mod:`paper_repro.render.fresnel`).
 """
 
 from __future__ import annotations
 
+import math
+
 import jax.numpy as jnp
+import numpy as np
 
 F0 = 0.06
 """Normal-incidence reflectance used throughout the paper (Sec. 5.2)."""
@@ -43,3 +51,54 @@ def cancel(a_s_observed, cos_theta, f0: float = F0):
 def restore(a_s, cos_theta, f0: float = F0):
     r"""Specular lobe strength seen at a (new) geometry, :math:`a_s F(\theta) / F_0` (Sec. 5.3)."""
     return a_s * schlick(cos_theta, f0) / f0
+
+
+def dielectric_eta(f0: float | None = None) -> float:
+    r"""The real index whose normal-incidence Fresnel reflectance is ``f0`` (default :data:`F0`):
+    :math:`\eta = (1 + \sqrt{F_0})/(1 - \sqrt{F_0})`.
+
+    >>> round(dielectric_eta(), 4)
+    1.6488
+    """
+
+    s = math.sqrt(F0 if f0 is None else f0)
+    return (1 + s) / (1 - s)
+
+
+def dielectric_fresnel(cos_theta, eta: float | None = None):
+    r"""Unpolarised Fresnel reflectance of a dielectric of real index ``eta`` (default
+    :func:`dielectric_eta`) at incidence cosines ``cos_theta`` from outside (Hecht, *Optics*, Sec.
+    4.6): with Snell's :math:`\sin\theta_t = \sin\theta/\eta`,
+
+    .. math::  F_\eta = \frac{r_s^2 + r_p^2}{2},\quad r_s = \frac{\cos\theta - \eta\cos\theta_t}{\cos\theta + \eta\cos\theta_t},\quad
+               r_p = \frac{\eta\cos\theta - \cos\theta_t}{\eta\cos\theta + \cos\theta_t},
+
+    Mitsuba's ``fresnel_conductor`` with ``k = 0``: :math:`((\eta - 1)/(\eta + 1))^2` at normal
+    incidence, 1 at grazing incidence.
+
+    >>> float(np.round(dielectric_fresnel(1.0, 1.5), 6))
+    0.04
+    """
+
+    eta = dielectric_eta() if eta is None else eta
+    c = jnp.clip(jnp.asarray(cos_theta), 1e-9, 1.0)
+    st = jnp.sqrt(jnp.maximum(1 - c**2, 0)) / eta
+    ct = jnp.sqrt(jnp.maximum(1 - st**2, 0))
+    rs = (c - eta * ct) / (c + eta * ct)
+    rp = (eta * c - ct) / (eta * c + ct)
+    return 0.5 * (rs**2 + rp**2)
+
+
+def ratio(cos_d, cos_o, eta=0.0):
+    r"""The Fresnel factor across a lobe relative to its mirror configuration,
+    :math:`F(\cos_d)/F(\cos_o)` (:mod:`paper_repro.model.microfacet`): Schlick's at :data:`F0` where
+    ``eta`` is 0 (the paper's Sec. 5.2), the exact dielectric's of index ``eta`` (> 1, traced) else.
+
+    >>> float(ratio(1.0, 1.0))
+    1.0
+    """
+
+    exact = eta > 0
+    safe = jnp.where(exact, eta, 1.5)
+    f = lambda c: jnp.where(exact, dielectric_fresnel(c, safe), schlick(c))
+    return f(cos_d) / f(cos_o)

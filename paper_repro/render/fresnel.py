@@ -20,7 +20,7 @@ the lobe at each light direction, :math:`\cos\theta_d = \omega_i^\top h`, by one
 * :class:`Dielectric` (this project's): the exact unpolarised Fresnel reflectance
   :math:`F_\eta` of a dielectric of index :math:`\eta`, :math:`a_{obs} F_\eta(\theta_d)/F_\eta(\theta_{cap})`:
   the capture view renders what the capture saw and a new geometry the dielectric's change from
-  it. ``Dielectric()``'s index, :math:`\eta = 1.6488` (:func:`dielectric_eta`), is the one whose
+  it. ``Dielectric()``'s index, :math:`\eta = 1.6488` (:func:`paper_repro.model.fresnel.dielectric_eta`), is the one whose
   :math:`F_\eta(0°)` is the paper's :math:`F_0 = 0.06`, and the Mitsuba export's
   (:mod:`paper_repro.export.mitsuba`); a user who knows the material gives its own (1.5 for most
   plastics and lacquers). Schlick's curve at :math:`F_0 = 0.06` is not that of any index: at 45
@@ -36,51 +36,17 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..model import fresnel as schlick_fresnel
+from ..model.fresnel import dielectric_eta, dielectric_fresnel
 
 MODES = (True, False, "capture", "conductor")
 """The named modes of ``fresnel`` (module doc); a :class:`Dielectric` is the other one."""
 
 
-def dielectric_eta(f0: float | None = None) -> float:
-    r"""The real index whose normal-incidence Fresnel reflectance is ``f0`` (default the paper's
-    :math:`F_0 = 0.06`, Sec. 5.2): :math:`\eta = (1 + \sqrt{F_0})/(1 - \sqrt{F_0})`.
-
-    >>> round(dielectric_eta(), 4)
-    1.6488
-    """
-
-    s = math.sqrt(schlick_fresnel.F0 if f0 is None else f0)
-    return (1 + s) / (1 - s)
-
-
-def dielectric_fresnel(cos_theta, eta: float | None = None):
-    r"""Unpolarised Fresnel reflectance of a dielectric of real index ``eta`` (default
-    :func:`dielectric_eta`) at incidence cosines ``cos_theta`` from outside (Hecht, *Optics*, Sec.
-    4.6): with Snell's :math:`\sin\theta_t = \sin\theta/\eta`,
-
-    .. math::  F_\eta = \frac{r_s^2 + r_p^2}{2},\quad r_s = \frac{\cos\theta - \eta\cos\theta_t}{\cos\theta + \eta\cos\theta_t},\quad
-               r_p = \frac{\eta\cos\theta - \cos\theta_t}{\eta\cos\theta + \cos\theta_t},
-
-    Mitsuba's ``fresnel_conductor`` with ``k = 0``: :math:`((\eta - 1)/(\eta + 1))^2` at normal
-    incidence, 1 at grazing incidence.
-
-    >>> float(np.round(dielectric_fresnel(1.0, 1.5), 6))
-    0.04
-    """
-
-    eta = dielectric_eta() if eta is None else eta
-    c = jnp.clip(jnp.asarray(cos_theta), 1e-9, 1.0)
-    st = jnp.sqrt(jnp.maximum(1 - c**2, 0)) / eta
-    ct = jnp.sqrt(jnp.maximum(1 - st**2, 0))
-    rs = (c - eta * ct) / (c + eta * ct)
-    rp = (eta * c - ct) / (eta * c + ct)
-    return 0.5 * (rs**2 + rp**2)
-
-
 @dataclass(frozen=True)
 class Dielectric:
-    """The exact dielectric Fresnel mode of index ``ior`` (module doc); default the index of the
-    paper's :math:`F_0 = 0.06` (:func:`dielectric_eta`, 1.6488)."""
+    """The exact dielectric Fresnel mode of index ``ior`` (module doc;
+    :func:`paper_repro.model.fresnel.dielectric_fresnel`); default the index of the paper's
+    :math:`F_0 = 0.06` (:func:`paper_repro.model.fresnel.dielectric_eta`, 1.6488)."""
 
     ior: float = dielectric_eta()
 

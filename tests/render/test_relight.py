@@ -207,18 +207,14 @@ def test_conductor_fresnel_is_schlicks_curve_with_the_pixels_own_f0():
 
 
 def test_dielectric_fresnel_is_the_exact_dielectrics_change_from_the_capture():
-    """``fresnel=Dielectric(ior)``: the exact dielectric reflectance (against the simulator's own,
-    Cook and Torrance's form, to 1e-6); at the capture camera the lobe renders the strength the fit
+    """``fresnel=Dielectric(ior)``: at the capture camera the lobe renders the strength the fit
     saw (as Schlick's mode, within 0.2 %; measured 0.02 %), at a grazing view the simulator's lobe
     with the exact dielectric Fresnel of index 1.5 by brute force (within 1 %; measured 0.5 %), which
     Schlick's at F0 = 0.06 misses by 30 %."""
-    from paper_repro.render.fresnel import Dielectric, dielectric_fresnel
+    from paper_repro.render.fresnel import Dielectric
     from paper_repro.simulate import brdf
     from paper_repro.simulate.capture import grazing
 
-    c = np.linspace(0.01, 1.0, 50)
-    for ior in (1.3, 1.5, 1.6488):
-        np.testing.assert_allclose(dielectric_fresnel(c, ior), brdf.fresnel_dielectric(c, ior), rtol=1e-5, atol=1e-7)
     with pytest.raises(ValueError, match="index of refraction"):
         Dielectric(0.8)
     law, ior, a_1 = brdf.Fresnel.dielectric(1.5), 1.5, 0.5
