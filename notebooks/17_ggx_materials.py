@@ -9,19 +9,23 @@
 # - **COPPER**: polished and hammered copper, GGX lobes of alpha 0.02-0.06, a conductor's
 #   Fresnel, no diffuse albedo at all.
 #
-# The two fits: **the default lobe** (`FitConfig.lobe = "microfacet"`: App. C's two Gaussians,
-# each corrected towards a Beckmann microfacet lobe) and **the GGX lobe** (`"ggx"`: each of the two
-# lobes a GGX lobe, drawn as four Gaussians so that its spectrum stays closed-form).
+# The fits: **the default lobe** (`FitConfig.lobe = "microfacet"`: App. C's two Gaussians,
+# each corrected towards a Beckmann microfacet lobe), **the GGX lobe** (`"ggx"`: each of the two
+# lobes a GGX lobe, drawn as four Gaussians so that its spectrum stays closed-form), and for
+# PLASTIC **the GGX lobe told the index** (`FitConfig.ior = 1.5`, `fit --ior 1.5`: the exact
+# dielectric's Fresnel across the lobe, in place of Schlick's curve at `F0 = 0.06`).
 #
 # ## What you will learn
 # - how a lobe's tail, which a Gaussian does not have, ends up in the diffuse albedo, and why
 #   that only shows away from the capture view;
 # - what the GGX lobe changes: the albedos, and the highlight's falloff at new views;
 # - why a metal needs its own Fresnel at new views (`fresnel="conductor"`): a dielectric's
-#   reflectance rises towards grazing, a metal's, already high, barely does.
+#   reflectance rises towards grazing, a metal's, already high, barely does;
+# - what a known index of refraction buys a plastic, in the fit and at new views.
 #
 # Each fit is relit by the renderer with its own lobe (`fit.results.render_lobe`), and each
-# sample with its own kind of Fresnel (`evaluate.sample_fresnel`: COPPER as a metal).
+# sample with its own kind of Fresnel (`evaluate.sample_fresnel`: COPPER as a metal, PLASTIC as
+# the dielectric of index 1.5, `render.Dielectric(1.5)`).
 
 # %%
 import dataclasses
@@ -33,10 +37,11 @@ from paper_repro.figures import panels
 from paper_repro.pipeline import Workspace
 
 ws = Workspace.from_env()
-LOBES = {"default lobe": ws, "GGX lobe": dataclasses.replace(ws, lobe="ggx")}
-SAMPLES = ("plastic", "copper")
+LOBES = {"default lobe": ws, "GGX lobe": dataclasses.replace(ws, lobe="ggx"),
+         "GGX lobe, ior 1.5": dataclasses.replace(ws, lobe="ggx", known_ior=True)}
+SAMPLES = {"plastic": tuple(LOBES), "copper": ("default lobe", "GGX lobe")}  # a metal has no index to tell
 truths = {name: ws.capture(name) for name in SAMPLES}
-fits = {(name, label): w.result(name) for name in SAMPLES for label, w in LOBES.items()}
+fits = {(name, label): LOBES[label].result(name) for name, labels in SAMPLES.items() for label in labels}
 
 # %% [markdown]
 # ## The maps against the truth
@@ -53,10 +58,10 @@ for (name, label), res in fits.items():
     table[name, label] = (float(np.median(res.a_d.values)), m["a_d_median_rel"], m.get("a_s_median_rel", float("nan")),
                           {v: p["min"] for v, p in evaluate.psnr_table(renders[name, label], truth).items()})
 views = list(next(iter(table.values()))[3])
-print(f"{'':>22} {'a_d':>5} {'a_d err':>8} {'a_s err':>8}  " + " ".join(f"{v:>10}" for v in views))
+print(f"{'':>27} {'a_d':>5} {'a_d err':>8} {'a_s err':>8}  " + " ".join(f"{v:>10}" for v in views))
 for (name, label), (a_d, e_d, e_s, psnr) in table.items():
     err_d = "-" if name == "copper" else f"{e_d:.2f}"
-    print(f"{name + ', ' + label:>22} {a_d:5.2f} {err_d:>8} {e_s:8.2f}  " + " ".join(f"{psnr[v]:8.0f} dB" for v in views))
+    print(f"{name + ', ' + label:>27} {a_d:5.2f} {err_d:>8} {e_s:8.2f}  " + " ".join(f"{psnr[v]:8.0f} dB" for v in views))
 
 # %% [markdown]
 # ## At the grazing view
@@ -73,16 +78,16 @@ for name in SAMPLES:
     photos = truth.relight.values[v]
     li = int(np.argmax([np.percentile(p, 99.9) for p in photos]))
     E = truth.attrs["views"][VIEW]["E"]
-    relit = [renders[name, label][v, li] for label in LOBES]
+    relit = [renders[name, label][v, li] for label in SAMPLES[name]]
     shown, _ = panels.srgb([panels.orient(a, E) for a in [photos[li]] + relit])
     rows.append([panels.Panel(shown[0], f"{name}: photograph")]
-                + [panels.Panel(img, label, note=panels.psnr_note(r, photos[li])[1]) for img, label, r in zip(shown[1:], LOBES, relit)])
+                + [panels.Panel(img, label, note=panels.psnr_note(r, photos[li])[1]) for img, label, r in zip(shown[1:], SAMPLES[name], relit)])
 fig = panels.grid(rows, size=2.1)
 figures.save(fig, "17_ggx_materials")
 
 # %% [markdown]
 # The GGX lobe takes the tail out of the diffuse albedo (COPPER's from about a third of its
-# specular albedo to near 0) and keeps the highlight's falloff at the new views. What is left:
-# PLASTIC's exact dielectric Fresnel, which Schlick's curve with `F0 = 0.06` follows only
-# roughly, and COPPER's at grazing, where Schlick's curve with its own `F0` misses the conductor's
-# dip (`figures/README.md`, "The GGX lobe").
+# specular albedo to near 0) and keeps the highlight's falloff at the new views. PLASTIC's exact
+# dielectric Fresnel, which Schlick's curve with `F0 = 0.06` follows only roughly across a wide
+# lobe, is what the known index takes out of the fit. What is left: COPPER's at grazing, where
+# Schlick's curve with its own `F0` misses the conductor's dip (`figures/README.md`, "The GGX lobe").

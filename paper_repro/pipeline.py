@@ -91,8 +91,10 @@ class Workspace:
     def ior(self, name: str) -> float | None:
         """The index of refraction the fits of sample ``name`` are told: with ``known_ior``, that of
         an exact dielectric sample (PLASTIC's and LAYERED's 1.5), else None."""
+        if not self.known_ior:
+            return None
         law = samples.make(name, 8).material.fresnel
-        return law.eta[0] if self.known_ior and law.kind == "dielectric" else None
+        return law.eta[0] if law.kind == "dielectric" else None
 
     @classmethod
     def from_env(cls, progress: bool = False) -> Workspace:

@@ -99,7 +99,7 @@ def coefficients(a_s, cos_cap, key) -> np.ndarray:
     solved from :math:`F_0 + (1 - F_0)(1 - \cos\theta_{cap})^5 = a_{obs}`; a dielectric's
     :math:`a_{obs}/F_\eta(\theta_{cap})` (module doc)."""
 
-    if key not in ("conductor",) and not isinstance(key, tuple):
+    if key != "conductor" and not isinstance(key, tuple):
         return a_s[:, None, :]
     a_obs = np.asarray(schlick_fresnel.restore(a_s, cos_cap[:, None]))
     if isinstance(key, tuple):
