@@ -545,7 +545,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="mitsuba: the lobes' Fresnel: exact dielectric (index --ior, default 1.6488: F0 = 0.06) relative to the capture's "
                    "(default), none, or the capture's frozen")
     x.add_argument("--ior", type=float, default=None,
-                   help="mitsuba, with the dielectric Fresnel: the material's index of refraction (1.5 for most plastics; default 1.6488)")
+                   help="mitsuba, with the dielectric Fresnel: the material's index of refraction (1.5 for most plastics; default the "
+                   "one the result was fitted with, fit --ior, else 1.6488)")
     x.add_argument("--camera", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
                    help="mitsuba: camera position in world units (default: the capture's camera)")
     x.add_argument("--disk", type=float, nargs=3, default=None, metavar=("CX", "CY", "R"),
@@ -570,8 +571,8 @@ def _parser() -> argparse.ArgumentParser:
                    "capture: the capture's factor frozen (Fig. 10's 'without Fresnel'); conductor: a metal's "
                    "(Schlick's curve with the pixel's own F0); dielectric: the exact dielectric's of index --ior")
     r.add_argument("--ior", type=float, default=None,
-                   help="with --fresnel dielectric: the material's index of refraction (1.5 for most plastics; default 1.6488, "
-                   "the index of the paper's F0 = 0.06)")
+                   help="with --fresnel dielectric: the material's index of refraction (1.5 for most plastics; default the one "
+                   "the result was fitted with, fit --ior, else 1.6488, the index of the paper's F0 = 0.06)")
     r.add_argument("--lobe", choices=("microfacet", "ggx", "blinn", "gaussian"), default=None,  # render.LOBES
                    help="the specular lobe: Beckmann microfacet, GGX, Blinn (the paper's renderings) or App. C's Gaussians "
                    "(default: the one the fit's model used)")

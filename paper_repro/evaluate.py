@@ -126,6 +126,13 @@ normal-incidence a_s as is); the capture's factor frozen; a metal's (Schlick's c
 pixel's own F0); the exact dielectric's (index 1.6488, that of F0 = 0.06, or :func:`relight_fresnel`'s ``ior``)."""
 
 
+def fit_ior(result: xr.Dataset) -> float | None:
+    """The index of refraction a result was fitted with (``FitConfig.ior``, ``fit --ior``; None:
+    Schlick's at F0 = 0.06): the default index of its dielectric relighting (:func:`relight_result`,
+    the Mitsuba export)."""
+    return result.attrs.get("settings", {}).get("ior")
+
+
 def relight_fresnel(fresnel: str = "schlick", ior: float | None = None):
     """:data:`RELIGHT_FRESNEL`'s mode of name ``fresnel``, the dielectric's of index ``ior`` if given;
     a :class:`~paper_repro.errors.UserError` names what is wrong."""
@@ -147,10 +154,11 @@ def relight_result(result: xr.Dataset, disk, camera=None, fresnel: str = "schlic
     ``disk`` (:class:`paper_repro.render.Disk`) from ``camera`` (world position, default the
     capture's), in the fit's units (N, N, 3): the rest of the screen glowing at ``black_level`` of
     white and a room light ``ambient`` (of the screen's white, on the albedos) added by linearity,
-    as a photo of a real screen holds them. ``fresnel``, ``ior``: :func:`relight_fresnel`'s; ``lobe``:
+    as a photo of a real screen holds them. ``fresnel``, ``ior``: :func:`relight_fresnel`'s, the
+    dielectric's index by default the one the result was fitted with (:func:`fit_ior`); ``lobe``:
     default the result's own (:func:`paper_repro.fit.results.render_lobe`). A camera or screen the
     sample cannot see is a :class:`~paper_repro.errors.UserError`."""
-    mode = relight_fresnel(fresnel, ior)
+    mode = relight_fresnel(fresnel, fit_ior(result) if ior is None and fresnel == "dielectric" else ior)
     if not (0 <= black_level < 1) or ambient < 0:
         raise UserError("the black level must be in [0, 1) and the ambient light >= 0")
     emission = MonitorEmission(**result.attrs["emission"])

@@ -170,6 +170,8 @@ def test_mitsuba_fresnel_modes_and_arguments(res, tmp_path):
     # a plastic's index: its Fresnel in the scene, the observed strength still met at the capture
     path = mitsuba.write_scene(res, tmp_path / "ior", ior=1.5)
     assert '<float name="eta" value="1.5"/>' in path.read_text()
+    told = res.assign_attrs(settings={**res.attrs["settings"], "ior": 1.5})  # a fit told the index: the scene's default
+    assert '<float name="eta" value="1.5"/>' in mitsuba.write_scene(told, tmp_path / "told").read_text()
     s15 = read_photo(tmp_path / "ior" / "textures" / "specular_x2.exr")
     np.testing.assert_allclose(s15 / 2 * mitsuba.capture_fresnel(res, 1.5)[..., None], res.a_s_observed.values, rtol=1e-5)
     assert np.all(s15[res.a_s_observed.values > 0] > s2[res.a_s_observed.values > 0])  # F_1.5 < F_1.6488 at the capture
@@ -293,6 +295,9 @@ def test_cli_relight_and_its_psnr(work, res, tmp_path, capsys):
     np.testing.assert_allclose(read_photo(tmp_path / "d.exr"), evaluate.relight_result(res, Disk(*LIGHTS[1]), grazing, "dielectric", None, 0.002, 0.002,
                                                                                       1.5), rtol=2e-4, atol=1e-6)
     refused(capsys, *args[:-4], "--out", tmp_path / "s.exr", "--ior", 1.5, match="dielectric")
+    told = res.assign_attrs(settings={**res.attrs["settings"], "ior": 1.5})  # a fit told the index: its relighting's default
+    np.testing.assert_allclose(evaluate.relight_result(told, Disk(*LIGHTS[1]), grazing, "dielectric", None, 0.002, 0.002),
+                               read_photo(tmp_path / "d.exr"), rtol=2e-4, atol=1e-6)
     refused(capsys, *args[:-4], "--out", tmp_path / "s.exr", "--fresnel", "dielectric", "--ior", 0.5, match="index of refraction")
     refused(capsys, *args, match="--overwrite")
     assert run(capsys, *args, "--overwrite")[0] == 0
