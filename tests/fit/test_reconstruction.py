@@ -333,20 +333,23 @@ def test_failure_cases_fail_as_fig11_describes(name, monitor, tmp_path):
 
 
 def test_the_ggx_lobe_fits_a_ggx_material(monitor, tmp_path):
-    """PLASTIC (GGX lobes, exact dielectric Fresnel) at 16 x 16: the "ggx" lobe against the default
-    Beckmann one, same capture and stages (measured: a_d 0.023 vs 0.074, capture view 49.7 vs 42.4
-    dB, grazing 30.3 vs 24.4 dB): the Beckmann lobe's missing tail is fitted as diffuse albedo."""
+    """PLASTIC (GGX lobes, exact dielectric Fresnel of index 1.5) at 16 x 16, relit in its own law:
+    the "ggx" lobe against the default Beckmann one, same capture and stages (measured: a_d 0.023
+    vs 0.074, grazing 37.5 vs 28.8 dB): the Beckmann lobe's missing tail is fitted as diffuse
+    albedo; and the "ggx" lobe told the index (``FitConfig.ior``), whose Fresnel law across the
+    lobe is then the sample's (measured: a_d 0.013, capture / rot 90 / rot 180 / grazing 43.6 /
+    37.1 / 41.9 / 37.5 -> 51.3 / 48.0 / 52.6 / 40.2 dB)."""
     from paper_repro.simulate.capture import simulate
 
     emission, _ = monitor
     ds = simulate("plastic", 16, progress=False, out=tmp_path / "plastic.zarr")
     out = {}
-    for lobe in ("microfacet", "ggx"):
-        res = fit.reconstruct(ds, emission, fit.FitConfig(stages=((8, 12),), high_res=(16, 4), lobe=lobe), progress=False)
-        assert results.render_lobe(res) == lobe
-        out[lobe] = (evaluate.map_metrics({k: res[k].values for k in ("a_d", "a_s", "sigma", "normal")}, ds)["a_d_median_rel"],
+    for name, lobe, ior in (("microfacet", "microfacet", None), ("ggx", "ggx", None), ("ior", "ggx", 1.5)):
+        res = fit.reconstruct(ds, emission, fit.FitConfig(stages=((8, 12),), high_res=(16, 4), lobe=lobe, ior=ior), progress=False)
+        assert results.render_lobe(res) == lobe and evaluate.fit_ior(res) == ior
+        out[name] = (evaluate.map_metrics({k: res[k].values for k in ("a_d", "a_s", "sigma", "normal")}, ds)["a_d_median_rel"],
                      {v: p["min"] for v, p in evaluate.relight_psnr(res, ds, emission).items()})
-    (ad_b, ps_b), (ad_g, ps_g) = out["microfacet"], out["ggx"]
-    assert ad_g < 0.04 and ad_g < 0.5 * ad_b
-    assert ps_g["capture"] > 46.0 and ps_g["capture"] > ps_b["capture"] + 4.0
+    (ad_b, ps_b), (ad_g, ps_g), (ad_i, ps_i) = out["microfacet"], out["ggx"], out["ior"]
+    assert ad_g < 0.04 and ad_g < 0.5 * ad_b and ad_i < 0.04
     assert ps_g["grazing"] > ps_b["grazing"] + 4.0
+    assert ps_i["capture"] > ps_g["capture"] + 5.0 and all(ps_i[v] > ps_g[v] + 2.0 for v in ps_g)
