@@ -133,6 +133,12 @@ def fit_ior(result: xr.Dataset) -> float | None:
     return result.attrs.get("settings", {}).get("ior")
 
 
+def relight_ior(result: xr.Dataset, fresnel: str, ior: float | None = None) -> float | None:
+    """``ior``, or for the ``"dielectric"`` mode without one the index the result was fitted with
+    (:func:`fit_ior`): the index :func:`relight_result` and the Mitsuba export render."""
+    return fit_ior(result) if ior is None and fresnel == "dielectric" else ior
+
+
 def relight_fresnel(fresnel: str = "schlick", ior: float | None = None):
     """:data:`RELIGHT_FRESNEL`'s mode of name ``fresnel``, the dielectric's of index ``ior`` if given;
     a :class:`~paper_repro.errors.UserError` names what is wrong."""
@@ -158,7 +164,7 @@ def relight_result(result: xr.Dataset, disk, camera=None, fresnel: str = "schlic
     dielectric's index by default the one the result was fitted with (:func:`fit_ior`); ``lobe``:
     default the result's own (:func:`paper_repro.fit.results.render_lobe`). A camera or screen the
     sample cannot see is a :class:`~paper_repro.errors.UserError`."""
-    mode = relight_fresnel(fresnel, fit_ior(result) if ior is None and fresnel == "dielectric" else ior)
+    mode = relight_fresnel(fresnel, relight_ior(result, fresnel, ior))
     if not (0 <= black_level < 1) or ambient < 0:
         raise UserError("the black level must be in [0, 1) and the ambient light >= 0")
     emission = MonitorEmission(**result.attrs["emission"])

@@ -76,13 +76,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..evaluate import fit_ior, relight_renderings
+from ..evaluate import relight_ior, relight_renderings
 from ..fit.results import fit_lobe
 from ..model.emission import MonitorEmission
-from ..model.fresnel import F0
+from ..model.fresnel import F0, dielectric_fresnel
 from ..capture.setup import SampleGrid, Setup
 from ..render import MAP_NAMES, Disk, as_light, psnr, render_maps
-from ..model.fresnel import dielectric_fresnel
 from ..render.fresnel import Dielectric
 from . import textures as tx
 
@@ -102,11 +101,6 @@ def render_fresnel(fresnel: str, ior: float | None = None):
     if ior is not None and fresnel != "dielectric":
         raise ValueError(f"an index of refraction ({ior}) goes with the dielectric Fresnel mode, not {fresnel!r}")
     return Dielectric(ior) if ior is not None else RENDER_FRESNEL[fresnel]
-
-
-def _ior(ds, fresnel: str, ior: float | None) -> float | None:
-    """``ior``, or for the dielectric mode the index the result was fitted with (:func:`paper_repro.evaluate.fit_ior`)."""
-    return fit_ior(ds) if ior is None and fresnel == "dielectric" else ior
 
 
 def capture_fresnel(ds, ior: float | None = None) -> np.ndarray:
@@ -218,10 +212,10 @@ def write_scene(ds, out_dir, *, fresnel: str = "dielectric", view=None, light=No
     ``filter_type``: the textures' lookup (``"bilinear"``, or ``"nearest"``: each pixel's maps
     constant over it, as the project's renderer sees them). ``ior``: with ``fresnel="dielectric"``,
     the lobes' index of refraction (default the one the result was fitted with,
-    :func:`paper_repro.evaluate.fit_ior`, else 1.6488, that of :math:`F_0 = 0.06`; 1.5 for most
+    :func:`paper_repro.evaluate.relight_ior`, else 1.6488, that of :math:`F_0 = 0.06`; 1.5 for most
     plastics). Existing files of :data:`SCENE_FILES` are replaced only with ``overwrite``."""
 
-    law = render_fresnel(fresnel, _ior(ds, fresnel, ior))
+    law = render_fresnel(fresnel, relight_ior(ds, fresnel, ior))
     if camera not in CAMERAS or emission not in EMISSIONS or filter_type not in ("bilinear", "nearest"):
         raise ValueError(f"camera must be one of {CAMERAS}, emission one of {EMISSIONS}, filter_type bilinear or nearest")
     if not (0 <= black_level < 1):
@@ -397,7 +391,7 @@ def own_rendering(ds, view=None, light=(0.0, 0.0, 0.5), fresnel: str = "dielectr
     maps = {k: np.repeat(ds[k].values.reshape(N * N, -1), K * K, axis=0).reshape((N * N * K * K,) + ds[k].shape[2:])
             for k in MAP_NAMES}
     # fresnel="capture": paper_repro.render freezes the capture's factor on a_s, i.e. renders a_s_observed
-    kw = dict(emission=em, view=geo, fresnel=render_fresnel(fresnel, _ior(ds, fresnel, ior)), lobe=lobe or scene_lobe(ds))
+    kw = dict(emission=em, view=geo, fresnel=render_fresnel(fresnel, relight_ior(ds, fresnel, ior)), lobe=lobe or scene_lobe(ds))
     img = render_maps(maps, pts, setup, light, **kw)
     if black_level > 0:
         glow = render_maps(maps, pts, setup, np.ones((9, 16)), **kw)
@@ -440,6 +434,6 @@ def photo_comparison(result, truth, out_dir, view: str = "rotated90", light: int
     pts = SampleGrid(tx.sample_size_units(result), N).points().reshape(-1, 3)
     room = at["camera"]["ambient"] * result.attrs["emission"]["c_E"] * (result.a_d.values + 0.05 * result.a_s.values)
     mit = render_points(path, pts, geo.E, spp).reshape(N, N, 3) + room
-    own = relight_renderings(result, truth, fresnel=render_fresnel(fresnel, _ior(result, fresnel, None)))[v, light]
+    own = relight_renderings(result, truth, fresnel=render_fresnel(fresnel, relight_ior(result, fresnel)))[v, light]
     photo = truth.relight.values[v, light]
     return {"psnr_mitsuba_db": float(psnr(mit, photo)), "psnr_own_db": float(psnr(own, photo)), "mitsuba": mit, "own": own, "photo": photo}
