@@ -11,9 +11,11 @@
 #
 # The fits: **the default lobe** (`FitConfig.lobe = "microfacet"`: App. C's two Gaussians,
 # each corrected towards a Beckmann microfacet lobe), **the GGX lobe** (`"ggx"`: each of the two
-# lobes a GGX lobe, drawn as four Gaussians so that its spectrum stays closed-form), and for
-# PLASTIC **the GGX lobe told the index** (`FitConfig.ior = 1.5`, `fit --ior 1.5`: the exact
-# dielectric's Fresnel across the lobe, in place of Schlick's curve at `F0 = 0.06`).
+# lobes a GGX lobe, drawn as four Gaussians so that its spectrum stays closed-form), and **the
+# GGX lobe told the material's Fresnel law**, which the fit carries across the lobe in place of
+# Schlick's curve at `F0 = 0.06`: PLASTIC's index (`FitConfig.ior = 1.5`, `fit --ior 1.5`, the
+# exact dielectric's law), and that COPPER is a metal (`FitConfig.metal`, `fit --metal`:
+# Schlick's curve at a metal's grey `F0 = 0.7`, nearly flat).
 #
 # ## What you will learn
 # - how a lobe's tail, which a Gaussian does not have, ends up in the diffuse albedo, and why
@@ -21,7 +23,8 @@
 # - what the GGX lobe changes: the albedos, and the highlight's falloff at new views;
 # - why a metal needs its own Fresnel at new views (`fresnel="conductor"`): a dielectric's
 #   reflectance rises towards grazing, a metal's, already high, barely does;
-# - what a known index of refraction buys a plastic, in the fit and at new views.
+# - what a known index of refraction buys a plastic, and knowing it is a metal buys copper, in
+#   the fit and at new views.
 #
 # Each fit is relit by the renderer with its own lobe (`fit.results.render_lobe`), and each
 # sample with its own kind of Fresnel (`evaluate.sample_fresnel`: COPPER as a metal, PLASTIC as
@@ -38,10 +41,10 @@ from paper_repro.pipeline import Workspace
 
 ws = Workspace.from_env()
 LOBES = {"default lobe": ws, "GGX lobe": dataclasses.replace(ws, lobe="ggx"),
-         "GGX lobe, ior 1.5": dataclasses.replace(ws, lobe="ggx", known_ior=True)}
-SAMPLES = {"plastic": tuple(LOBES), "copper": ("default lobe", "GGX lobe")}  # a metal has no index to tell
+         "GGX lobe, its law": dataclasses.replace(ws, lobe="ggx", known_fresnel=True)}
+SAMPLES = {"plastic": "ior 1.5", "copper": "a metal"}  # the law each is told
 truths = {name: ws.capture(name) for name in SAMPLES}
-fits = {(name, label): LOBES[label].result(name) for name, labels in SAMPLES.items() for label in labels}
+fits = {(name, label): LOBES[label].result(name) for name in SAMPLES for label in LOBES}
 
 # %% [markdown]
 # ## The maps against the truth
@@ -58,10 +61,10 @@ for (name, label), res in fits.items():
     table[name, label] = (float(np.median(res.a_d.values)), m["a_d_median_rel"], m.get("a_s_median_rel", float("nan")),
                           {v: p["min"] for v, p in evaluate.psnr_table(renders[name, label], truth).items()})
 views = list(next(iter(table.values()))[3])
-print(f"{'':>27} {'a_d':>5} {'a_d err':>8} {'a_s err':>8}  " + " ".join(f"{v:>10}" for v in views))
+print(f"{'':>30} {'a_d':>5} {'a_d err':>8} {'a_s err':>8}  " + " ".join(f"{v:>10}" for v in views))
 for (name, label), (a_d, e_d, e_s, psnr) in table.items():
     err_d = "-" if name == "copper" else f"{e_d:.2f}"
-    print(f"{name + ', ' + label:>27} {a_d:5.2f} {err_d:>8} {e_s:8.2f}  " + " ".join(f"{psnr[v]:8.0f} dB" for v in views))
+    print(f"{name + ', ' + label:>30} {a_d:5.2f} {err_d:>8} {e_s:8.2f}  " + " ".join(f"{psnr[v]:8.0f} dB" for v in views))
 
 # %% [markdown]
 # ## At the grazing view
@@ -78,10 +81,11 @@ for name in SAMPLES:
     photos = truth.relight.values[v]
     li = int(np.argmax([np.percentile(p, 99.9) for p in photos]))
     E = truth.attrs["views"][VIEW]["E"]
-    relit = [renders[name, label][v, li] for label in SAMPLES[name]]
+    relit = [renders[name, label][v, li] for label in LOBES]
+    labels = [label.replace("its law", SAMPLES[name]) for label in LOBES]
     shown, _ = panels.srgb([panels.orient(a, E) for a in [photos[li]] + relit])
     rows.append([panels.Panel(shown[0], f"{name}: photograph")]
-                + [panels.Panel(img, label, note=panels.psnr_note(r, photos[li])[1]) for img, label, r in zip(shown[1:], SAMPLES[name], relit)])
+                + [panels.Panel(img, label, note=panels.psnr_note(r, photos[li])[1]) for img, label, r in zip(shown[1:], labels, relit)])
 fig = panels.grid(rows, size=2.1)
 figures.save(fig, "17_ggx_materials")
 

@@ -47,7 +47,8 @@ def sample_row(ws: Workspace, name: str, placements=()) -> dict:
     truth, emission = ws.capture(name), ws.monitor(ws.screen(name))
     t = time.perf_counter()
     psnr = evaluate.relight_psnr(evaluate.truth_result(truth, emission, lobe=ws.lobe), truth, emission)
-    floor = evaluate.from_truth(truth, emission, more=[ws.placement(name, a) for a in placements], lobe=ws.lobe, ior=ws.ior(name))
+    floor = evaluate.from_truth(truth, emission, more=[ws.placement(name, a) for a in placements], lobe=ws.lobe, ior=ws.ior(name),
+                                 metal=ws.metal(name))
     return {**metrics, "fit_s": ws.result(name, placements).attrs["timings_s"]["total"], "floors_s": time.perf_counter() - t,
             "truth_psnr_db": {v: p["min"] for v, p in psnr.items()}, "from_truth": floor}
 
@@ -110,12 +111,13 @@ def main(argv=None) -> int:
                          "normal) or screenAZtiltDEG; repeatable, all placements fitted jointly")
     ap.add_argument("--lobe", choices=tuple(SPECULAR_LOBES), default=FitConfig().lobe,
                     help="the fit's specular lobe (FitConfig.lobe); rows of another than the default are keyed NAME+LOBE")
-    ap.add_argument("--known-ior", action="store_true",
+    ap.add_argument("--known-fresnel", action="store_true",
                     help="tell the fits of the exact dielectric samples (plastic, layered) their index of refraction "
-                         "(FitConfig.ior); their rows are keyed NAME+ior")
+                         "(FitConfig.ior), and the conductor (copper) that it is a metal (FitConfig.metal); their rows are "
+                         "keyed NAME+ior, NAME+metal")
     ap.add_argument("names", nargs="*", help="samples (default: the six datasets, then the material samples)")
     args = ap.parse_args(argv)
-    ws = Workspace(size=args.size, progress=True, lobe=args.lobe, known_ior=args.known_ior)
+    ws = Workspace(size=args.size, progress=True, lobe=args.lobe, known_fresnel=args.known_fresnel)
     rows = previous_rows(args.out, args.size)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     for name in args.names or SAMPLES + MATERIALS:

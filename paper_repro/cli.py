@@ -293,9 +293,9 @@ def _fit(args) -> int:
     if args.basic_restarts:
         cfg = dataclasses.replace(cfg, lobe_fraction=None, refit_cost=None, flat_restarts=False, neighbour_restarts=False)
     try:
-        cfg = dataclasses.replace(cfg, lobe=args.lobe, ior=args.ior)
+        cfg = dataclasses.replace(cfg, lobe=args.lobe, ior=args.ior, metal=args.metal)
     except ValueError as exc:
-        raise UserError(f"--ior: {exc}") from None
+        raise UserError(f"--{exc}") from None  # FitConfig's messages start with the setting's name
     stage_plan(ds.sizes["y"], cfg)
     client = None if args.scheduler is None else _connect(args.scheduler)
     try:
@@ -524,6 +524,9 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--ior", type=float, default=None,
                    help="the material's index of refraction, if known (1.5 for most plastics): the exact dielectric's Fresnel "
                    "across the lobe (default: Schlick's at F0 = 0.06, the paper's); relight with --fresnel dielectric --ior too")
+    f.add_argument("--metal", action="store_true",
+                   help="the material is a metal: Schlick's Fresnel at a metal's grey F0 = 0.7 across the lobe, nearly flat "
+                   "(default: at F0 = 0.06, the paper's); relight with --fresnel conductor")
     f.add_argument("--force-monitor", action="store_true", help="use a monitor calibration made on another (or an unrecorded) screen")
     f.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                    help="run the per-pixel stage on the dask.distributed cluster of this scheduler (default: local threads)")

@@ -418,16 +418,17 @@ def truth_result(truth: xr.Dataset, emission, theta=None, lobe: str = FitConfig(
 
 
 def from_truth(truth: xr.Dataset, emission, iterations: int = 20, more=(), lobe: str = FitConfig().lobe,
-               ior: float | None = None) -> dict:
+               ior: float | None = None, metal: bool = False) -> dict:
     """:func:`map_metrics` of the per-pixel stage (:func:`paper_repro.fit.fit_pixels`, no
     searches) started at the truth and run ``iterations`` LM steps at the data resolution: the
     minimum the per-pixel objective has near the truth for this capture's noise; with its relit
     PSNR per view (``relight_psnr_db``, the worst light: what the capture's data can tell a new
     view, e.g. nothing of a lobe that never reflects the screen). With ``more``, captures of
     other screen placements, the joint objective's (:func:`paper_repro.fit.placements.refine`).
-    ``lobe``, ``ior``: the model's specular lobe and Fresnel law (``FitConfig.lobe``, ``FitConfig.ior``)."""
+    ``lobe``, ``ior``, ``metal``: the model's specular lobe and Fresnel law (``FitConfig.lobe``,
+    ``FitConfig.ior``, ``FitConfig.metal``)."""
 
-    cfg = FitConfig(refit_fraction=None, lobe=lobe, ior=ior)
+    cfg = FitConfig(refit_fraction=None, lobe=lobe, ior=ior, metal=metal)
     m, start = measurements(truth, cfg.saturation), truth_theta(truth)
     if more:
         placements.check_placements(truth, more)

@@ -73,28 +73,36 @@ def _mtime(path: Path) -> float:
 class Workspace:
     """Where a figure run keeps its captures and results, at which size, the specular lobe its
     fits use (``FitConfig.lobe``; results of another than the default are kept apart, ``+LOBE``),
-    and whether they are told an exact dielectric sample's index of refraction (``known_ior``:
-    ``FitConfig.ior``, as the user of a real capture may know the material; kept apart, ``+ior``)."""
+    and whether they are told the sample's Fresnel law as the user of a real capture may know the
+    material (``known_fresnel``: an exact dielectric's index, ``FitConfig.ior``, kept apart as
+    ``+ior``; that a conductor is a metal, ``FitConfig.metal``, kept apart as ``+metal``)."""
 
     size: int = 128
     data: Path = ROOT / "data"
     results: Path = ROOT / "results"
     progress: bool = False
     lobe: str = FitConfig().lobe
-    known_ior: bool = False
+    known_fresnel: bool = False
 
     def config(self, name: str) -> FitConfig:
         """The fit's settings of sample ``name``: the defaults with this workspace's lobe, and with
-        ``known_ior`` the sample's index of refraction (:meth:`ior`)."""
-        return FitConfig(lobe=self.lobe, ior=self.ior(name))
+        ``known_fresnel`` the sample's Fresnel law (:meth:`ior`, :meth:`metal`)."""
+        return FitConfig(lobe=self.lobe, ior=self.ior(name), metal=self.metal(name))
+
+    def _law(self, name: str):
+        return samples.make(name, 8).material.fresnel if self.known_fresnel else None
 
     def ior(self, name: str) -> float | None:
-        """The index of refraction the fits of sample ``name`` are told: with ``known_ior``, that of
-        an exact dielectric sample (PLASTIC's and LAYERED's 1.5), else None."""
-        if not self.known_ior:
-            return None
-        law = samples.make(name, 8).material.fresnel
-        return law.eta[0] if law.kind == "dielectric" else None
+        """The index of refraction the fits of sample ``name`` are told: with ``known_fresnel``, that
+        of an exact dielectric sample (PLASTIC's and LAYERED's 1.5), else None."""
+        law = self._law(name)
+        return law.eta[0] if law is not None and law.kind == "dielectric" else None
+
+    def metal(self, name: str) -> bool:
+        """Whether the fits of sample ``name`` are told it is a metal: with ``known_fresnel``, a
+        conductor sample's (COPPER's)."""
+        law = self._law(name)
+        return law is not None and law.kind == "conductor"
 
     @classmethod
     def from_env(cls, progress: bool = False) -> Workspace:
@@ -118,10 +126,10 @@ class Workspace:
         """``name``, with ``+NAME`` for each other screen placement of the fit (its
         :attr:`~paper_repro.capture.setup.Placement.name`: ``+screen90``, ``+tilt-25``), then
         ``+LOBE`` for a lobe other than the default (``+ggx``), then ``+ior`` for a fit told the
-        sample's index of refraction (:meth:`ior`)."""
+        sample's index of refraction (:meth:`ior`), ``+metal`` for one told it is a metal (:meth:`metal`)."""
         lobe = "" if self.lobe == FitConfig().lobe else f"+{self.lobe}"
-        ior = "" if self.ior(name) is None else "+ior"
-        return name + "".join(f"+{Placement.parse(p).name}" for p in placements) + lobe + ior
+        law = "+ior" if self.ior(name) is not None else "+metal" if self.metal(name) else ""
+        return name + "".join(f"+{Placement.parse(p).name}" for p in placements) + lobe + law
 
     def result_path(self, name: str, placements=()) -> Path:
         return self.results / f"{self.key(name, placements)}_{self.size}.zarr"

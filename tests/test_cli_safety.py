@@ -290,12 +290,17 @@ def test_two_files_for_one_photo_are_refused(work, tmp_path, capsys):
     refused(capsys, "import", folder, "--geometry", folder / "geometry.yaml", "--out", tmp_path / "x.zarr", match="window.exr and window.tif")
 
 
+def test_a_fresnel_law_no_material_has_is_refused(work, tmp_path, capsys):
+    fit = ("fit", work / "cap.zarr", "--monitor", work / "monitor.json", "--out", tmp_path / "r.zarr", *FIT)
+    refused(capsys, *fit, "--ior", 0.5, match="--ior: the material's index of refraction")
+    refused(capsys, *fit, "--ior", 1.5, "--metal", match="--metal: a metal has no real index")
+    assert not (tmp_path / "r.zarr").exists()
+
+
 def test_a_monitor_calibration_of_another_screen_or_kind_is_refused(work, tmp_path, capsys):
     other = tmp_path / "laptop.json"
     calibration.save_emission(EMISSION, other, setup=laptop().as_dict())
     refused(capsys, "fit", work / "cap.zarr", "--monitor", other, "--out", tmp_path / "r.zarr", *FIT, match="another screen")
-    refused(capsys, "fit", work / "cap.zarr", "--monitor", work / "monitor.json", "--out", tmp_path / "r.zarr", *FIT, "--ior", 0.5,
-            match="index of refraction")
     unknown = tmp_path / "unrecorded.json"
     calibration.save_emission(EMISSION, unknown)
     refused(capsys, "fit", work / "cap.zarr", "--monitor", unknown, "--out", tmp_path / "r.zarr", *FIT, match="--force-monitor")

@@ -31,6 +31,17 @@ def test_placements_name_their_files(tmp_path):
     assert ws.result_path("mix", (90.0,)) == tmp_path / "r" / "mix+screen90_16.zarr"
 
 
+def test_a_workspace_told_the_fresnel_law_keys_its_fits_apart(tmp_path):
+    """``known_fresnel``: an exact dielectric sample is told its index, a conductor that it is a
+    metal, the others nothing; their fits are kept apart (``+ior``, ``+metal``)."""
+    ws = Workspace(16, tmp_path / "d", tmp_path / "r", lobe="ggx", known_fresnel=True)
+    assert (ws.config("plastic").ior, ws.config("plastic").metal) == (1.5, False)
+    assert (ws.config("copper").ior, ws.config("copper").metal) == (None, True)
+    assert (ws.config("satin").ior, ws.config("satin").metal) == (None, False)
+    assert [ws.key(n) for n in ("plastic", "copper", "satin")] == ["plastic+ggx+ior", "copper+ggx+metal", "satin+ggx"]
+    assert Workspace(16, tmp_path / "d", tmp_path / "r").key("copper") == "copper"
+
+
 def test_screens_of_the_samples():
     ws = Workspace()
     assert ws.screen("bluebook") == "laptop" and ws.screen("mix") == "desktop"

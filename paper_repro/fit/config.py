@@ -57,6 +57,9 @@ class FitConfig:
                                     dielectric of that index (this project's, for a material its
                                     user knows: 1.5 for most plastics; relight it with
                                     ``render.Dielectric`` of the same index)
+    ``metal``             project   the material is a metal: Schlick's law at its grey
+                                    ``model.fresnel.METAL_F0`` (0.7) across the lobe, nearly flat
+                                    (relight it with ``fresnel="conductor"``); not with ``ior``
     ====================  ========  ===============================================================
 
     The restarts are described in :func:`paper_repro.fit.restarts.fit_pixels`; what each buys on
@@ -87,11 +90,14 @@ class FitConfig:
     horizon_fraction: float | None = 0.05
     lobe: str = "microfacet"
     ior: float | None = None
+    metal: bool = False
 
     def __post_init__(self):
         model.lobe_strength(self.lobe)  # ValueError for an unknown lobe
         if self.ior is not None and not (isinstance(self.ior, (int, float)) and 1 < self.ior < 10):
             raise ValueError(f"ior: the material's index of refraction, a number above 1 (1.5 for most plastics), got {self.ior!r}")
+        if self.metal and self.ior is not None:
+            raise ValueError(f"metal: a metal has no real index of refraction; give ior {self.ior} (a dielectric) or metal, not both")
 
     @classmethod
     def paper(cls, **changes) -> "FitConfig":

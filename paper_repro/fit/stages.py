@@ -34,7 +34,8 @@ def data_vectors(Z, mask) -> np.ndarray:
 def precomputed(m: Measurements, emission: MonitorEmission, cfg: FitConfig) -> model.Precomputed:
     """Sec. 6's per-capture terms of ``m``'s pixels (:func:`paper_repro.model.precompute`) in
     float32, with ``cfg``'s lobe and Fresnel law."""
-    return model.precompute(m.setup, m.points.reshape(-1, 3), emission, m.frequencies, dtype=jnp.float32, lobe=cfg.lobe, ior=cfg.ior)
+    return model.precompute(m.setup, m.points.reshape(-1, 3), emission, m.frequencies, dtype=jnp.float32, lobe=cfg.lobe, ior=cfg.ior,
+                            metal=cfg.metal)
 
 
 def stage_data(m: Measurements, pre: model.Precomputed, cfg: FitConfig) -> lm.Data:

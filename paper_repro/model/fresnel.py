@@ -9,7 +9,8 @@ new views (Sec. 5.2, 5.3, Fig. 10).
 Beside Schlick's curve, the exact unpolarised reflectance of a dielectric of a known index
 (:func:`dielectric_fresnel`, this project's): the Fresnel law of a fit told the material's index
 (``FitConfig.ior``, :func:`ratio`) and of the renderer's and the Mitsuba export's dielectric mode
-(:mod:`paper_repro.render.fresnel`).
+(:mod:`paper_repro.render.fresnel`); and Schlick's curve at a metal's grey :data:`METAL_F0`, the
+law across the lobe of a fit told that the material is a metal (``FitConfig.metal``).
 """
 
 from __future__ import annotations
@@ -21,6 +22,12 @@ import numpy as np
 
 F0 = 0.06
 """Normal-incidence reflectance used throughout the paper (Sec. 5.2)."""
+
+METAL_F0 = 0.7
+r"""The grey normal-incidence reflectance of Schlick's curve across the lobe of a fit told that the
+material is a metal (``FitConfig.metal``, this project's): a metal's :math:`F` barely rises
+before grazing incidence, copper's exact :math:`F(1)` averaged over R, G, B is 0.69 (gold's 0.70;
+:mod:`paper_repro.simulate.brdf`)."""
 
 
 def f0_from_ior(eta: float) -> float:
@@ -89,16 +96,19 @@ def dielectric_fresnel(cos_theta, eta: float | None = None):
     return 0.5 * (rs**2 + rp**2)
 
 
-def ratio(cos_d, cos_o, eta=0.0):
+def ratio(cos_d, cos_o, eta=0.0, f0=F0):
     r"""The Fresnel factor across a lobe relative to its mirror configuration,
-    :math:`F(\cos_d)/F(\cos_o)` (:mod:`paper_repro.model.microfacet`): Schlick's at :data:`F0` where
-    ``eta`` is 0 (the paper's Sec. 5.2), the exact dielectric's of index ``eta`` (> 1, traced) else.
+    :math:`F(\cos_d)/F(\cos_o)` (:mod:`paper_repro.model.microfacet`): Schlick's at ``f0`` where
+    ``eta`` is 0 (the paper's Sec. 5.2 at :data:`F0`; a metal's at :data:`METAL_F0`), the exact
+    dielectric's of index ``eta`` (> 1) else; both traced.
 
     >>> float(ratio(1.0, 1.0))
     1.0
+    >>> round(float(ratio(0.3, 0.5)), 3), round(float(ratio(0.3, 0.5, f0=METAL_F0)), 3)
+    (2.439, 1.058)
     """
 
     exact = eta > 0
     safe = jnp.where(exact, eta, 1.5)
-    f = lambda c: jnp.where(exact, dielectric_fresnel(c, safe), schlick(c))
+    f = lambda c: jnp.where(exact, dielectric_fresnel(c, safe), schlick(c, f0))
     return f(cos_d) / f(cos_o)

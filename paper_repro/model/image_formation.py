@@ -34,7 +34,7 @@ import numpy as np
 from jaxtyping import Array, Complex, Float
 
 from ..capture import patterns
-from . import blocks, diffuse, gaussians as G, microfacet, specular
+from . import blocks, diffuse, fresnel, gaussians as G, microfacet, specular
 from ._checks import require
 from .emission import MonitorEmission, emission_gaussian
 from ..capture.setup import Setup
@@ -111,7 +111,7 @@ def _lobe(lobe: str):
 class ScreenFrame(NamedTuple):
     """Capture-wide constants: screen frame T, origin t, front normal n_s, frequencies (F, 2), the
     specular lobe's switch and mixture (:data:`SPECULAR_LOBES`) and the Fresnel law across it
-    (``fresnel_eta``: 0 for Schlick's, else the dielectric's index;
+    (``fresnel_eta``: 0 for Schlick's at ``fresnel_f0``, else the dielectric's index;
     :func:`paper_repro.model.fresnel.ratio`); arrays, traced."""
 
     T: Float[Array, "3 2"]
@@ -121,6 +121,7 @@ class ScreenFrame(NamedTuple):
     microfacet: Float[Array, ""]
     mixture: specular.LobeMixture
     fresnel_eta: Float[Array, ""]
+    fresnel_f0: Float[Array, ""]
 
 
 class PixelGeometry(NamedTuple):
@@ -145,20 +146,24 @@ class Precomputed(NamedTuple):
 
 def precompute(
     setup: Setup, points, emission: MonitorEmission | None = None, frequencies=None, dtype=None, lobe: str = "microfacet",
-    ior: float | None = None,
+    ior: float | None = None, metal: bool = False,
 ) -> Precomputed:
     r"""Geometry-only terms for sample points ``points`` (..., 3), flattened to (P, 3) (Sec. 6).
 
     Computes :math:`N_{WE}` and the diffuse spectra
     :math:`K_c(\omega) = \sum_k \mathcal F[A_c N_{DWE,k}](\omega)`, :math:`A_c` the affine factor of
     Eq. (8) for :math:`n = e_c`, at ``frequencies`` (default: the 33 of Sec. 8); ``lobe`` names the
-    specular lobe of :data:`SPECULAR_LOBES`; ``ior`` the material's index of refraction for the
-    Fresnel factor across the lobe (None: Schlick's at :math:`F_0 = 0.06`, Sec. 5.2;
-    :mod:`paper_repro.model.microfacet`).
-    Raises ``ValueError`` for wrong shapes, NaNs, points behind the screen, or an index not above 1.
+    specular lobe of :data:`SPECULAR_LOBES`; the Fresnel factor across the lobe
+    (:mod:`paper_repro.model.microfacet`) is Schlick's at :math:`F_0 = 0.06` (Sec. 5.2), or the
+    exact dielectric's of index ``ior``, or with ``metal`` Schlick's at a metal's grey
+    :data:`~paper_repro.model.fresnel.METAL_F0`.
+    Raises ``ValueError`` for wrong shapes, NaNs, points behind the screen, an index not above 1,
+    or an index for a metal.
     """
     if ior is not None and not (np.isfinite(ior) and ior > 1):
         raise ValueError(f"the index of refraction must be a number above 1 (1.5 for most plastics), got {ior}")
+    if ior is not None and metal:
+        raise ValueError("a metal has no real index of refraction: give ior (a dielectric) or metal, not both")
     strength, mixture = _lobe(lobe)
     emission = MonitorEmission() if emission is None else emission
     omega = patterns.check_frequencies(patterns.capture_frequencies() if frequencies is None else frequencies)
@@ -170,7 +175,7 @@ def precompute(
         raise ValueError("the camera must see the sample's front side (E above the sample plane)")
     dt = jnp.asarray(1.0).dtype if dtype is None else jnp.dtype(dtype)
     frame = ScreenFrame(*(jnp.asarray(v, dtype=dt) for v in (setup.T, setup.t, setup.screen_normal, omega, strength)),
-                        mixture.cast(dt), jnp.asarray(0.0 if ior is None else ior, dtype=dt))
+                        mixture.cast(dt), *(jnp.asarray(v, dtype=dt) for v in (0.0 if ior is None else ior, fresnel.METAL_F0 if metal else fresnel.F0)))
     p, x0, d, omega_o = (jnp.asarray(v, dtype=dt) for v in (p, x0, d, omega_o))
     # in blocks of pixels: one compiled program whatever the number of points
     params = jnp.asarray(emission.as_array(), dtype=dt)
@@ -230,7 +235,7 @@ def specular_transform_params(q, pixels: PixelGeometry, frame: ScreenFrame):
     lobe = lambda v: v[..., None, :]
     log_c, m, S = microfacet.corrected_product(log_c, m, S, lobes, lobe(pixels.p), lobe(n), lobe(pixels.omega_o), widths,
                                                frame.T, frame.t, frame.screen_normal, frame.microfacet, frame.mixture,
-                                               eta=frame.fresnel_eta)
+                                               eta=frame.fresnel_eta, f0=frame.fresnel_f0)
     ell = jnp.log(2 * jnp.pi) + log_c + 0.5 * jnp.log(G.det2(S))  # log of the transform at 0
     ok = jnp.isfinite(ell) & jnp.isfinite(m).all(-1) & jnp.isfinite(S).all((-2, -1))
     eye = jnp.eye(2, dtype=S.dtype)

@@ -29,7 +29,8 @@ keeps the closed-form transform of Eq. 11; :math:`R > 0`, so the covariance stay
 definite. Smith's :math:`G_1` for Beckmann is Walter et al. 2007's rational approximation (their
 Eq. 27) at roughness :math:`m_l = \sqrt2\sigma_l` per lobe; :math:`F` is Schlick's with
 :math:`F_0 = 0.06` (:mod:`paper_repro.model.fresnel`), or, given the material's index
-:math:`\eta` (``FitConfig.ior``, this project's), the exact dielectric's
+:math:`\eta` (``FitConfig.ior``, this project's), the exact dielectric's, or for a metal
+(``FitConfig.metal``, this project's) Schlick's at the grey :math:`F_0 = 0.7`
 (:func:`paper_repro.model.fresnel.ratio`).
 
 **GGX** (:data:`paper_repro.model.specular.GGX`). Each of the four Gaussians that stand for a GGX
@@ -97,7 +98,7 @@ def factor(cos_i, cos_o, cos_d, cos_h, m, ggx: bool = False):
     return shadowing(cos_i, cos_o, m, ggx) * cos_d / (cos_h * cos_o)
 
 
-def log_lobe(x, p, n, omega_o, sigma_l, T, t, screen_normal, roughness=None, ggx: bool = False, eta=0.0):
+def log_lobe(x, p, n, omega_o, sigma_l, T, t, screen_normal, roughness=None, ggx: bool = False, eta=0.0, f0=fresnel.F0):
     r""":math:`\log E(x)` of one microfacet lobe of width ``sigma_l`` (module doc) at screen points ``x``
     (..., 2): the lobe's reflected fraction per unit screen area, per unit lobe albedo and
     relative to the Fresnel factor at the mirror configuration,
@@ -109,7 +110,7 @@ def log_lobe(x, p, n, omega_o, sigma_l, T, t, screen_normal, roughness=None, ggx
     screen plane). ``p``, ``n``, ``omega_o`` (..., 3) broadcast against ``x``; ``T`` (3, 2), ``t``,
     ``screen_normal`` (3,) the screen frame; Smith's term at ``roughness`` (default
     :math:`\sqrt2\sigma_l`, the Beckmann lobe's), GGX's with ``ggx`` (:func:`shadowing`); :math:`F`
-    Schlick's, or the exact dielectric's of index ``eta`` > 0 (:func:`paper_repro.model.fresnel.ratio`)."""
+    Schlick's at ``f0``, or the exact dielectric's of index ``eta`` > 0 (:func:`paper_repro.model.fresnel.ratio`)."""
     # written per component (no size-3 trailing axes), one logarithm per point
     x0, x1 = x[..., 0], x[..., 1]
     v = [x0 * T[c, 0] + x1 * T[c, 1] + (t[c] - p[..., c]) for c in range(3)]
@@ -125,13 +126,13 @@ def log_lobe(x, p, n, omega_o, sigma_l, T, t, screen_normal, roughness=None, ggx
     m = jnp.sqrt(2.0) * sigma_l if roughness is None else roughness
     d = jnp.sum((p - t) * screen_normal, axis=-1)
     # D = N(y; 0, s^2) / cos_h^4 with cos_h^2 = Hn^2 / H2; d / |X - p|^3 = d inv_D^3
-    pre = (shadowing(cos_i, cos_o, m, ggx) * fresnel.ratio(cos_d, cos_o, eta) / (4.0 * cos_o)
+    pre = (shadowing(cos_i, cos_o, m, ggx) * fresnel.ratio(cos_d, cos_o, eta, f0) / (4.0 * cos_o)
            * d * inv_D**3 * (H2 / Hn**2) ** 2 / (2.0 * jnp.pi * sigma_l**2))
     return -0.5 * t2 / sigma_l**2 + jnp.log(pre)
 
 
 def corrected_product(log_c, m, S, lobes: G.Gaussian, p, n, omega_o, sigma_l, T, t, screen_normal, strength,
-                      mixture: specular.LobeMixture = specular.BECKMANN, order: int = MOMENT_ORDER, eta=0.0):
+                      mixture: specular.LobeMixture = specular.BECKMANN, order: int = MOMENT_ORDER, eta=0.0, f0=fresnel.F0):
     r"""The product :math:`N_{S,l}N_{WE}` = ``(log_c, m, S)`` (batch (..., K), from
     :func:`paper_repro.model.gaussians.log_product`) with App. C's lobe ``lobes`` replaced by the
     microfacet lobe (module doc): the Gaussian ``(log_c', m', S')`` with the integral, mean and
@@ -140,13 +141,13 @@ def corrected_product(log_c, m, S, lobes: G.Gaussian, p, n, omega_o, sigma_l, T,
 
     ``p``, ``n``, ``omega_o`` broadcast against the lobes' batch; ``sigma_l`` (..., K) the lobes'
     widths; ``mixture`` their weights and shadowing (:class:`~paper_repro.model.specular.LobeMixture`);
-    ``strength`` (traced scalar): 0 returns the product unchanged, 1 corrected; ``eta``: the Fresnel
-    law's (:func:`log_lobe`)."""
-    return jax.lax.cond(strength > 0, lambda: _moments(log_c, m, S, lobes, p, n, omega_o, sigma_l, T, t, screen_normal, mixture, order, eta),
+    ``strength`` (traced scalar): 0 returns the product unchanged, 1 corrected; ``eta``, ``f0``: the
+    Fresnel law's (:func:`log_lobe`)."""
+    return jax.lax.cond(strength > 0, lambda: _moments(log_c, m, S, lobes, p, n, omega_o, sigma_l, T, t, screen_normal, mixture, order, eta, f0),
                         lambda: (log_c, m, S))
 
 
-def _moments(log_c, m, S, lobes, p, n, omega_o, sigma_l, T, t, screen_normal, mixture, order, eta):
+def _moments(log_c, m, S, lobes, p, n, omega_o, sigma_l, T, t, screen_normal, mixture, order, eta, f0):
     u, w = np.polynomial.hermite_e.hermegauss(order)
     U = np.stack(np.meshgrid(u, u, indexing="ij"), -1).reshape(-1, 2).astype(np.float64)
     W = np.outer(w, w).reshape(-1) / np.sum(w) ** 2
@@ -156,7 +157,7 @@ def _moments(log_c, m, S, lobes, p, n, omega_o, sigma_l, T, t, screen_normal, mi
     lob_k = G.Gaussian(lobes.c[..., None], expand(lobes.m), lobes.S[..., None, :, :])
     weight, shadow = (jnp.asarray(v, m.dtype)[:, None] for v in (mixture.weight, mixture.shadow))  # (K, 1)
     log_rk = (log_lobe(X, expand(p), expand(n), expand(omega_o), sigma_l[..., None], T, t, screen_normal,
-                       shadow * sigma_l[..., None], mixture.ggx, eta) + jnp.log(weight)
+                       shadow * sigma_l[..., None], mixture.ggx, eta, f0) + jnp.log(weight)
               - (jnp.log(lob_k.c) - 0.5 * G.quad2(G.inv2(lob_k.S), X - lob_k.m)))
     shift = jnp.max(log_rk, axis=-1, keepdims=True)  # weights relative to the largest: no overflow
     rk = jnp.exp(log_rk - shift) * jnp.asarray(W, m.dtype)

@@ -353,3 +353,18 @@ def test_the_ggx_lobe_fits_a_ggx_material(monitor, tmp_path):
     assert ad_g < 0.04 and ad_g < 0.5 * ad_b and ad_i < 0.04
     assert ps_g["grazing"] > ps_b["grazing"] + 4.0
     assert ps_i["capture"] > ps_g["capture"] + 5.0 and all(ps_i[v] > ps_g[v] + 2.0 for v in ps_g)
+
+
+def test_a_metal_fitted_as_one(monitor, tmp_path):
+    """COPPER (GGX lobes, copper's conductor Fresnel, no diffuse) at 16 x 16, the per-pixel stage
+    started at the truth (the data's floor; relit as a metal): told it is a metal
+    (``FitConfig.metal``), the fit carries a nearly flat Fresnel law across the lobe, as copper's
+    is, in place of Schlick's at F0 = 0.06, and the grazing view gains (measured 20.4 -> 24.5 dB)
+    with no view losing (capture 43.7 -> 44.5 dB)."""
+    from paper_repro.simulate.capture import simulate
+
+    emission, _ = monitor
+    ds = simulate("copper", 16, progress=False, out=tmp_path / "copper.zarr")
+    floors = {metal: evaluate.from_truth(ds, emission, lobe="ggx", metal=metal)["relight_psnr_db"] for metal in (False, True)}
+    assert floors[True]["grazing"] > floors[False]["grazing"] + 2.0, floors
+    assert all(floors[True][v] > floors[False][v] - 0.2 for v in floors[False]), floors

@@ -39,9 +39,13 @@ def test_exact_dielectric_is_the_simulators_and_inverts_f0():
 
 
 def test_ratio_is_schlicks_or_the_dielectrics():
-    """The Fresnel factor across a lobe: Schlick's ratio at eta 0, the exact dielectric's at eta > 1."""
+    """The Fresnel factor across a lobe: Schlick's ratio at eta 0 (at F0, or a metal's METAL_F0),
+    the exact dielectric's at eta > 1."""
     cd, co = np.array([0.9, 0.5, 0.2]), np.array([0.7, 0.7, 0.7])
     np.testing.assert_allclose(fresnel.ratio(cd, co), np.asarray(fresnel.schlick(cd)) / np.asarray(fresnel.schlick(co)), rtol=1e-6)
     exact = np.asarray(fresnel.dielectric_fresnel(cd, 1.5)) / np.asarray(fresnel.dielectric_fresnel(co, 1.5))
     np.testing.assert_allclose(fresnel.ratio(cd, co, 1.5), exact, rtol=1e-6)
     assert not np.allclose(exact, np.asarray(fresnel.ratio(cd, co)), rtol=0.05)
+    metal = np.asarray(fresnel.schlick(cd, fresnel.METAL_F0)) / np.asarray(fresnel.schlick(co, fresnel.METAL_F0))
+    np.testing.assert_allclose(fresnel.ratio(cd, co, 0.0, fresnel.METAL_F0), metal, rtol=1e-6)
+    assert np.all(np.abs(metal - 1) < 0.15)  # nearly flat: 1.14 at cos 0.2 where Schlick's at 0.06 is 5.9
