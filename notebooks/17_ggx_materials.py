@@ -93,5 +93,8 @@ figures.save(fig, "17_ggx_materials")
 # The GGX lobe takes the tail out of the diffuse albedo (COPPER's from about a third of its
 # specular albedo to near 0) and keeps the highlight's falloff at the new views. PLASTIC's exact
 # dielectric Fresnel, which Schlick's curve with `F0 = 0.06` follows only roughly across a wide
-# lobe, is what the known index takes out of the fit. What is left: COPPER's at grazing, where
-# Schlick's curve with its own `F0` misses the conductor's dip (`figures/README.md`, "The GGX lobe").
+# lobe, is what the known index takes out of the fit; COPPER's law, nearly flat where Schlick's
+# at `F0 = 0.06` rises towards grazing, is what telling the fit it is a metal puts in. What is
+# left: COPPER's grazing view, where the renderer's Schlick curve with the pixel's own `F0` misses
+# the conductor's law and one capture leaves the lobe's far side unseen (`figures/README.md`,
+# "The GGX lobe").
