@@ -394,7 +394,7 @@ def _disk(cxr):
 def _relight(args) -> int:
     from . import render
     from .capture.photo_io import read_photo
-    from .evaluate import relight_result
+    from .evaluate import fit_fresnel, relight_ior, relight_result
     from .export.textures import write_exr
     from .fit.results import open_result, valid_map
 
@@ -415,10 +415,12 @@ def _relight(args) -> int:
             raise UserError(f"--compare {args.compare}: {photo.shape[1]} x {photo.shape[0]} px, the result is {N} x {N}: "
                             "give a rectified photo of the sample at the result's resolution")
     E = _camera(args.camera)
-    img = relight_result(res, _disk(args.disk), E, args.fresnel, args.lobe, args.black_level, args.ambient, args.ior)
+    fresnel = fit_fresnel(res) if args.fresnel is None else args.fresnel
+    ior = relight_ior(res, fresnel, args.ior)
+    img = relight_result(res, _disk(args.disk), E, fresnel, args.lobe, args.black_level, args.ambient, ior)
     camera = res.attrs["setup"]["E"] if E is None else E
     write_exr(out, img, {RENDERING_TAG[0]: RENDERING_TAG[1], "comments": f"paper-repro relight: disk {tuple(args.disk)}, camera "
-                         f"{tuple(np.round(camera, 6))}, fresnel {args.fresnel}{'' if args.ior is None else f' (ior {args.ior})'}, lobe {args.lobe}; radiance in the fit's units"})
+                         f"{tuple(np.round(camera, 6))}, fresnel {fresnel}{'' if ior is None else f' (ior {ior})'}, lobe {args.lobe}; radiance in the fit's units"})
     note = ""
     if photo is not None:
         valid = valid_map(res)
@@ -569,10 +571,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="white disk on the capture screen: centre and radius in screen units (the screen is [-pi, pi] x [-pi/a, pi/a])")
     r.add_argument("--camera", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
                    help="camera position in world units, Z > 0 (default: the capture's camera)")
-    r.add_argument("--fresnel", choices=("schlick", "none", "capture", "conductor", "dielectric"), default="schlick",  # evaluate.RELIGHT_FRESNEL
-                   help="schlick: Fresnel restored at the new geometry (default); none: the normal-incidence a_s as is; "
+    r.add_argument("--fresnel", choices=("schlick", "none", "capture", "conductor", "dielectric"), default=None,  # evaluate.RELIGHT_FRESNEL
+                   help="schlick: Fresnel restored at the new geometry; none: the normal-incidence a_s as is; "
                    "capture: the capture's factor frozen (Fig. 10's 'without Fresnel'); conductor: a metal's "
-                   "(Schlick's curve with the pixel's own F0); dielectric: the exact dielectric's of index --ior")
+                   "(Schlick's curve with the pixel's own F0); dielectric: the exact dielectric's of index --ior "
+                   "(default: the law the fit was told, fit --metal: conductor, fit --ior: dielectric; else schlick)")
     r.add_argument("--ior", type=float, default=None,
                    help="with --fresnel dielectric: the material's index of refraction (1.5 for most plastics; default the one "
                    "the result was fitted with, fit --ior, else 1.6488, the index of the paper's F0 = 0.06)")

@@ -133,6 +133,15 @@ def fit_ior(result: xr.Dataset) -> float | None:
     return result.attrs.get("settings", {}).get("ior")
 
 
+def fit_fresnel(result: xr.Dataset) -> str:
+    """The relighting's Fresnel mode (:data:`RELIGHT_FRESNEL`) of the law a result was fitted with:
+    ``"conductor"`` for a fit told it is a metal (``FitConfig.metal``), ``"dielectric"`` for one
+    told its index (``FitConfig.ior``; at that index, :func:`relight_ior`), else ``"schlick"``
+    (the paper's Sec. 5.3): :func:`relight_result`'s default."""
+    settings = result.attrs.get("settings", {})
+    return "conductor" if settings.get("metal") else "schlick" if settings.get("ior") is None else "dielectric"
+
+
 def relight_ior(result: xr.Dataset, fresnel: str, ior: float | None = None) -> float | None:
     """``ior``, or for the ``"dielectric"`` mode without one the index the result was fitted with
     (:func:`fit_ior`): the index :func:`relight_result` and the Mitsuba export render."""
@@ -154,16 +163,18 @@ def relight_fresnel(fresnel: str = "schlick", ior: float | None = None):
         raise UserError(str(exc)) from None
 
 
-def relight_result(result: xr.Dataset, disk, camera=None, fresnel: str = "schlick", lobe: str | None = None,
+def relight_result(result: xr.Dataset, disk, camera=None, fresnel: str | None = None, lobe: str | None = None,
                    black_level: float = 0.0, ambient: float = 0.0, ior: float | None = None) -> np.ndarray:
     """A result's maps rendered (:func:`paper_repro.render.render_maps`) under a white screen
     ``disk`` (:class:`paper_repro.render.Disk`) from ``camera`` (world position, default the
     capture's), in the fit's units (N, N, 3): the rest of the screen glowing at ``black_level`` of
     white and a room light ``ambient`` (of the screen's white, on the albedos) added by linearity,
-    as a photo of a real screen holds them. ``fresnel``, ``ior``: :func:`relight_fresnel`'s, the
-    dielectric's index by default the one the result was fitted with (:func:`fit_ior`); ``lobe``:
+    as a photo of a real screen holds them. ``fresnel``, ``ior``: :func:`relight_fresnel`'s, by
+    default the law the result was fitted with (:func:`fit_fresnel`), the dielectric's index by
+    default the one it was fitted with (:func:`fit_ior`); ``lobe``:
     default the result's own (:func:`paper_repro.fit.results.render_lobe`). A camera or screen the
     sample cannot see is a :class:`~paper_repro.errors.UserError`."""
+    fresnel = fit_fresnel(result) if fresnel is None else fresnel
     mode = relight_fresnel(fresnel, relight_ior(result, fresnel, ior))
     if not (0 <= black_level < 1) or ambient < 0:
         raise UserError("the black level must be in [0, 1) and the ambient light >= 0")

@@ -296,8 +296,13 @@ def test_cli_relight_and_its_psnr(work, res, tmp_path, capsys):
                                                                                       1.5), rtol=2e-4, atol=1e-6)
     refused(capsys, *args[:-4], "--out", tmp_path / "s.exr", "--ior", 1.5, match="dielectric")
     told = res.assign_attrs(settings={**res.attrs["settings"], "ior": 1.5})  # a fit told the index: its relighting's default
-    np.testing.assert_allclose(evaluate.relight_result(told, Disk(*LIGHTS[1]), grazing, "dielectric", None, 0.002, 0.002),
-                               read_photo(tmp_path / "d.exr"), rtol=2e-4, atol=1e-6)
+    for fresnel in ("dielectric", None):
+        np.testing.assert_allclose(evaluate.relight_result(told, Disk(*LIGHTS[1]), grazing, fresnel, None, 0.002, 0.002),
+                                   read_photo(tmp_path / "d.exr"), rtol=2e-4, atol=1e-6)
+    metal = res.assign_attrs(settings={**res.attrs["settings"], "metal": True})  # a fit told it is a metal: the conductor's
+    assert evaluate.fit_fresnel(metal) == "conductor" and evaluate.fit_fresnel(res) == "schlick"
+    np.testing.assert_allclose(evaluate.relight_result(metal, Disk(*LIGHTS[1]), grazing, None, None, 0.002, 0.002),
+                               evaluate.relight_result(res, Disk(*LIGHTS[1]), grazing, "conductor", None, 0.002, 0.002), rtol=1e-6)
     refused(capsys, *args[:-4], "--out", tmp_path / "s.exr", "--fresnel", "dielectric", "--ior", 0.5, match="index of refraction")
     refused(capsys, *args, match="--overwrite")
     assert run(capsys, *args, "--overwrite")[0] == 0
