@@ -361,7 +361,7 @@ def _export(args) -> int:
     if args.black_level is not None and args.disk is None:
         raise UserError("--black-level is the glow around a --disk; without --disk the whole screen is white")
     try:
-        path = mitsuba.write_scene(res, out, fresnel=args.fresnel or "dielectric", view=_camera(args.camera), light=_disk(args.disk),
+        path = mitsuba.write_scene(res, out, fresnel=args.fresnel, view=_camera(args.camera), light=_disk(args.disk),
                                    black_level=args.black_level or 0.0, emission=args.emission or "profile",
                                    camera="rectified" if args.rectified else "perspective", width=args.width, spp=args.spp or 64,
                                    overwrite=args.overwrite, ior=args.ior)
@@ -548,7 +548,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="exr: linear EXR textures (default); mitsuba: scene.xml and textures/; gltf: sample.gltf, sample.bin and PNGs")
     x.add_argument("--fresnel", choices=("dielectric", "none", "capture"), default=None,
                    help="mitsuba: the lobes' Fresnel: exact dielectric (index --ior, default 1.6488: F0 = 0.06) relative to the capture's "
-                   "(default), none, or the capture's frozen")
+                   "(default), none, or the capture's frozen (the default for a fit --metal)")
     x.add_argument("--ior", type=float, default=None,
                    help="mitsuba, with the dielectric Fresnel: the material's index of refraction (1.5 for most plastics; default the "
                    "one the result was fitted with, fit --ior, else 1.6488)")

@@ -31,7 +31,9 @@ folder:
   45 degrees, 21 % at 60); ``"none"``: ``material = "none"`` (:math:`F = 1`) and ``s`` =
   :math:`a_s` (the renderer's ``fresnel=False``); ``"capture"``: :math:`F = 1` and ``s`` =
   ``a_s_observed``, the capture's strength frozen (``fresnel="capture"``, Fig. 10's "without
-  Fresnel"). :func:`round_trip` renders the project's side in the scene's own law
+  Fresnel"), the default for a fit told it is a metal (:func:`scene_fresnel`: a metal's
+  reflectance barely changes before grazing; copper's rises 1.2 times in blue by 75 degrees).
+  :func:`round_trip` renders the project's side in the scene's own law
   (:func:`render_fresnel`).
 * **the light**: the capture's screen (``T``, ``t``, its size :math:`2\pi \times 2\pi/a`) as a
   ``rectangle`` with an ``area`` emitter facing the sample, full white; or, with ``light`` a
@@ -76,7 +78,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..evaluate import relight_ior, relight_renderings
+from ..evaluate import fit_fresnel, relight_ior, relight_renderings
 from ..fit.results import fit_lobe
 from ..model.emission import MonitorEmission
 from ..model.fresnel import F0, dielectric_fresnel
@@ -201,7 +203,14 @@ def _camera_xml(geo: Setup, size: float, camera: str, width: int, spp: int) -> t
     return xml, W, H
 
 
-def write_scene(ds, out_dir, *, fresnel: str = "dielectric", view=None, light=None, black_level: float = 0.0,
+def scene_fresnel(ds) -> str:
+    """The scene's Fresnel mode by default (:data:`FRESNEL_MODES`): ``"capture"`` for a fit told it
+    is a metal (``FitConfig.metal``; the capture's strength frozen, the nearest of these modes to a
+    metal's nearly flat law, :func:`paper_repro.evaluate.fit_fresnel`), else ``"dielectric"``."""
+    return "capture" if fit_fresnel(ds) == "conductor" else "dielectric"
+
+
+def write_scene(ds, out_dir, *, fresnel: str | None = None, view=None, light=None, black_level: float = 0.0,
                 emission: str = "profile", camera: str = "perspective", width: int | None = None, spp: int = 64,
                 filter_type: str = "bilinear", overwrite: bool = False, ior: float | None = None) -> Path:
     """Write ``scene.xml`` and ``textures/`` for result ``ds`` into ``out_dir`` (module doc);
@@ -213,8 +222,10 @@ def write_scene(ds, out_dir, *, fresnel: str = "dielectric", view=None, light=No
     constant over it, as the project's renderer sees them). ``ior``: with ``fresnel="dielectric"``,
     the lobes' index of refraction (default the one the result was fitted with,
     :func:`paper_repro.evaluate.relight_ior`, else 1.6488, that of :math:`F_0 = 0.06`; 1.5 for most
-    plastics). Existing files of :data:`SCENE_FILES` are replaced only with ``overwrite``."""
+    plastics). ``fresnel``: default :func:`scene_fresnel`'s. Existing files of :data:`SCENE_FILES`
+    are replaced only with ``overwrite``."""
 
+    fresnel = scene_fresnel(ds) if fresnel is None else fresnel
     law = render_fresnel(fresnel, relight_ior(ds, fresnel, ior))
     if camera not in CAMERAS or emission not in EMISSIONS or filter_type not in ("bilinear", "nearest"):
         raise ValueError(f"camera must be one of {CAMERAS}, emission one of {EMISSIONS}, filter_type bilinear or nearest")

@@ -177,6 +177,11 @@ def test_mitsuba_fresnel_modes_and_arguments(res, tmp_path):
     assert np.all(s15[res.a_s_observed.values > 0] > s2[res.a_s_observed.values > 0])  # F_1.5 < F_1.6488 at the capture
     with pytest.raises(ValueError, match="dielectric"):
         mitsuba.write_scene(res, tmp_path / "y", fresnel="none", ior=1.5)
+    # a fit told it is a metal: the capture's strength frozen, the mode nearest a metal's flat law
+    metal = res.assign_attrs(settings={**res.attrs["settings"], "metal": True})
+    assert mitsuba.scene_fresnel(metal) == "capture" and mitsuba.scene_fresnel(res) == "dielectric"
+    assert "Fresnel: capture" in mitsuba.write_scene(metal, tmp_path / "metal").read_text()
+    np.testing.assert_allclose(read_photo(tmp_path / "metal" / "textures" / "specular_x2.exr") / 2, res.a_s_observed.values, rtol=1e-5)
 
 
 def test_a_ggx_fit_exports_ggx_lobes(res, tmp_path):
