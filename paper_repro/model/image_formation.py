@@ -174,8 +174,9 @@ def precompute(
     if np.any(omega_o[:, 2] <= 0):
         raise ValueError("the camera must see the sample's front side (E above the sample plane)")
     dt = jnp.asarray(1.0).dtype if dtype is None else jnp.dtype(dtype)
+    law = (0.0 if ior is None else ior, fresnel.METAL_F0 if metal else fresnel.F0)  # fresnel_eta, fresnel_f0
     frame = ScreenFrame(*(jnp.asarray(v, dtype=dt) for v in (setup.T, setup.t, setup.screen_normal, omega, strength)),
-                        mixture.cast(dt), *(jnp.asarray(v, dtype=dt) for v in (0.0 if ior is None else ior, fresnel.METAL_F0 if metal else fresnel.F0)))
+                        mixture.cast(dt), *(jnp.asarray(v, dtype=dt) for v in law))
     p, x0, d, omega_o = (jnp.asarray(v, dtype=dt) for v in (p, x0, d, omega_o))
     # in blocks of pixels: one compiled program whatever the number of points
     params = jnp.asarray(emission.as_array(), dtype=dt)

@@ -114,56 +114,50 @@ def test_ggx_lobe_spectra_are_the_simulators_ggx_lobe(sigma):
     assert np.all(rel["microfacet"] > 0.15), rel
 
 
-@pytest.mark.parametrize("sigma", [0.05, 0.2])
-def test_a_known_index_draws_the_exact_dielectric_across_the_lobe(sigma):
-    """``ior`` (``FitConfig.ior``): the "ggx" model's specular spectra against the simulator's GGX
-    lobe with the exact dielectric Fresnel of index 1.5 by quadrature, per unit strength seen at the
-    capture geometry: within 1.5 % on every pixel with the index given (measured 0.5-0.9 %), closer
-    than with Schlick's law at F0 = 0.06 (the default; 2-15 % off) on every pixel."""
+def _errors_against_the_simulators_law(sigma, law, **models):
+    """Relative errors (per pixel) of the "ggx" model's specular spectra, per unit strength seen at
+    the capture geometry, against the simulator's GGX lobe with the Fresnel ``law`` by quadrature:
+    for each of ``models``, ``model.precompute``'s Fresnel keywords."""
     pts = np.array([[0.0, 0.0, 0.0], [0.5, -0.4, 0.0], [-0.55, 0.5, 0.0], [0.2, 0.6, 0.0]])
     th = model.pack(np.full((4, 3), 0.5), np.full((4, 3), 0.3), np.full(4, sigma), np.full(4, 1.1),
                     np.array([[0.0, 0.0], [0.1, -0.05], [-0.05, 0.1], [0.03, 0.08]]))
     om = patterns.capture_frequencies()
-    law = brdf.Fresnel.dielectric(1.5)
     ex = dg.exact_lobe_spectra(th, desktop(), pts, EMISSION, om, "brdf", dg.DiagnosisSettings(quad_block=4, radius=12, nodes=256),
                                material=brdf.Material("ggx", law))
     n = np.asarray(model.tangent_normal(jnp.asarray(th[:, 8]), jnp.asarray(th[:, 9])))
     cos_o = np.sum(n * desktop().view_direction(pts), -1)
     ex = ex * (np.asarray(fresnel.schlick(cos_o)) / fresnel.F0 / np.asarray(law.factor(cos_o)))[:, None]  # per strength seen
     rel = {}
-    for ior in (1.5, None):
-        pre = model.precompute(desktop(), pts, EMISSION, om, lobe="ggx", ior=ior)
+    for name, kw in models.items():
+        pre = model.precompute(desktop(), pts, EMISSION, om, lobe="ggx", **kw)
         S = np.asarray(model.specular_spectrum(jnp.asarray(th[:, 6:]), pre.pixels, pre.frame))
-        rel[ior] = np.linalg.norm(S - ex, axis=-1) / np.linalg.norm(ex, axis=-1)
-    assert np.all(rel[1.5] < 0.015), rel
-    assert np.all(rel[1.5] < rel[None]), rel
+        rel[name] = np.linalg.norm(S - ex, axis=-1) / np.linalg.norm(ex, axis=-1)
+    return rel
+
+
+@pytest.mark.parametrize("sigma", [0.05, 0.2])
+def test_a_known_index_draws_the_exact_dielectric_across_the_lobe(sigma):
+    """``ior`` (``FitConfig.ior``): against the simulator's GGX lobe with the exact dielectric
+    Fresnel of index 1.5 (:func:`_errors_against_the_simulators_law`), within 1.5 % on every pixel
+    with the index given (measured 0.5-0.9 %), closer than with Schlick's law at F0 = 0.06 (the
+    default; 2-15 % off) on every pixel."""
+    rel = _errors_against_the_simulators_law(sigma, brdf.Fresnel.dielectric(1.5), told=dict(ior=1.5), default={})
+    assert np.all(rel["told"] < 0.015), rel
+    assert np.all(rel["told"] < rel["default"]), rel
     with pytest.raises(ValueError, match="index of refraction"):
-        model.precompute(desktop(), pts, EMISSION, om, ior=0.9)
+        model.precompute(desktop(), np.zeros((1, 3)), EMISSION, ior=0.9)
 
 
 @pytest.mark.parametrize("sigma", [0.03, 0.1])
 def test_a_metal_draws_its_nearly_flat_fresnel_across_the_lobe(sigma):
-    """``metal`` (``FitConfig.metal``): the "ggx" model's specular spectra against the simulator's
-    GGX lobe with the exact Fresnel of a conductor (copper's complex index in green, F(1) = 0.62) by
-    quadrature, per unit strength seen at the capture geometry: within 1.5 % on every pixel with
-    Schlick's law at the grey ``METAL_F0`` across the lobe (measured 0.4-1.2 %), closer than with
-    Schlick's at F0 = 0.06 (the default; 0.6-9.1 % off) on every pixel."""
-    pts = np.array([[0.0, 0.0, 0.0], [0.5, -0.4, 0.0], [-0.55, 0.5, 0.0], [0.2, 0.6, 0.0]])
-    th = model.pack(np.full((4, 3), 0.0), np.full((4, 3), 0.3), np.full(4, sigma), np.full(4, 1.1),
-                    np.array([[0.0, 0.0], [0.1, -0.05], [-0.05, 0.1], [0.03, 0.08]]))
-    om = patterns.capture_frequencies()
+    """``metal`` (``FitConfig.metal``): against the simulator's GGX lobe with the exact Fresnel of
+    a conductor (copper's complex index in green, F(1) = 0.62; :func:`_errors_against_the_simulators_law`),
+    within 1.5 % on every pixel with Schlick's law at the grey ``METAL_F0`` across the lobe
+    (measured 0.4-1.2 %), closer than with Schlick's at F0 = 0.06 (the default; 0.6-9.1 % off) on
+    every pixel."""
     law = brdf.Fresnel.conductor((brdf.COPPER[0][1],) * 3, (brdf.COPPER[1][1],) * 3)
-    ex = dg.exact_lobe_spectra(th, desktop(), pts, EMISSION, om, "brdf", dg.DiagnosisSettings(quad_block=4, radius=12, nodes=256),
-                               material=brdf.Material("ggx", law))
-    n = np.asarray(model.tangent_normal(jnp.asarray(th[:, 8]), jnp.asarray(th[:, 9])))
-    cos_o = np.sum(n * desktop().view_direction(pts), -1)
-    ex = ex * (np.asarray(fresnel.schlick(cos_o)) / fresnel.F0 / np.asarray(law.factor(cos_o)))[:, None]  # per strength seen
-    rel = {}
-    for metal in (True, False):
-        pre = model.precompute(desktop(), pts, EMISSION, om, lobe="ggx", metal=metal)
-        S = np.asarray(model.specular_spectrum(jnp.asarray(th[:, 6:]), pre.pixels, pre.frame))
-        rel[metal] = np.linalg.norm(S - ex, axis=-1) / np.linalg.norm(ex, axis=-1)
-    assert np.all(rel[True] < 0.015), rel
-    assert np.all(rel[True] < rel[False]), rel
+    rel = _errors_against_the_simulators_law(sigma, law, told=dict(metal=True), default={})
+    assert np.all(rel["told"] < 0.015), rel
+    assert np.all(rel["told"] < rel["default"]), rel
     with pytest.raises(ValueError, match="no real index"):
-        model.precompute(desktop(), pts, EMISSION, om, ior=1.5, metal=True)
+        model.precompute(desktop(), np.zeros((1, 3)), EMISSION, ior=1.5, metal=True)
