@@ -525,10 +525,10 @@ def _parser() -> argparse.ArgumentParser:
                    "or App. C's Gaussians (the paper's)")
     f.add_argument("--ior", type=float, default=None,
                    help="the material's index of refraction, if known (1.5 for most plastics): the exact dielectric's Fresnel "
-                   "across the lobe (default: Schlick's at F0 = 0.06, the paper's); relight with --fresnel dielectric --ior too")
+                   "across the lobe (default: Schlick's at F0 = 0.06, the paper's); relight then renders that law by default")
     f.add_argument("--metal", action="store_true",
                    help="the material is a metal: Schlick's Fresnel at a metal's grey F0 = 0.7 across the lobe, nearly flat "
-                   "(default: at F0 = 0.06, the paper's); relight with --fresnel conductor")
+                   "(default: at F0 = 0.06, the paper's); relight then renders a metal's (--fresnel conductor) by default")
     f.add_argument("--force-monitor", action="store_true", help="use a monitor calibration made on another (or an unrecorded) screen")
     f.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                    help="run the per-pixel stage on the dask.distributed cluster of this scheduler (default: local threads)")
