@@ -394,7 +394,7 @@ def _disk(cxr):
 def _relight(args) -> int:
     from . import render
     from .capture.photo_io import read_photo
-    from .evaluate import fit_fresnel, relight_ior, relight_result
+    from .evaluate import relight_law, relight_result
     from .export.textures import write_exr
     from .fit.results import open_result, valid_map
 
@@ -415,8 +415,7 @@ def _relight(args) -> int:
             raise UserError(f"--compare {args.compare}: {photo.shape[1]} x {photo.shape[0]} px, the result is {N} x {N}: "
                             "give a rectified photo of the sample at the result's resolution")
     E = _camera(args.camera)
-    fresnel = fit_fresnel(res) if args.fresnel is None else args.fresnel
-    ior = relight_ior(res, fresnel, args.ior)
+    fresnel, ior = relight_law(res, args.fresnel, args.ior)
     img = relight_result(res, _disk(args.disk), E, fresnel, args.lobe, args.black_level, args.ambient, ior)
     camera = res.attrs["setup"]["E"] if E is None else E
     write_exr(out, img, {RENDERING_TAG[0]: RENDERING_TAG[1], "comments": f"paper-repro relight: disk {tuple(args.disk)}, camera "

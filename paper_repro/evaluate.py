@@ -148,6 +148,13 @@ def relight_ior(result: xr.Dataset, fresnel: str, ior: float | None = None) -> f
     return fit_ior(result) if ior is None and fresnel == "dielectric" else ior
 
 
+def relight_law(result: xr.Dataset, fresnel: str | None = None, ior: float | None = None) -> tuple[str, float | None]:
+    """The relighting's Fresnel mode name and index: ``fresnel`` or by default :func:`fit_fresnel`'s,
+    and :func:`relight_ior`'s index for it (what :func:`relight_result` renders)."""
+    fresnel = fit_fresnel(result) if fresnel is None else fresnel
+    return fresnel, relight_ior(result, fresnel, ior)
+
+
 def relight_fresnel(fresnel: str = "schlick", ior: float | None = None):
     """:data:`RELIGHT_FRESNEL`'s mode of name ``fresnel``, the dielectric's of index ``ior`` if given;
     a :class:`~paper_repro.errors.UserError` names what is wrong."""
@@ -170,12 +177,10 @@ def relight_result(result: xr.Dataset, disk, camera=None, fresnel: str | None = 
     capture's), in the fit's units (N, N, 3): the rest of the screen glowing at ``black_level`` of
     white and a room light ``ambient`` (of the screen's white, on the albedos) added by linearity,
     as a photo of a real screen holds them. ``fresnel``, ``ior``: :func:`relight_fresnel`'s, by
-    default the law the result was fitted with (:func:`fit_fresnel`), the dielectric's index by
-    default the one it was fitted with (:func:`fit_ior`); ``lobe``:
+    default the law the result was fitted with (:func:`relight_law`); ``lobe``:
     default the result's own (:func:`paper_repro.fit.results.render_lobe`). A camera or screen the
     sample cannot see is a :class:`~paper_repro.errors.UserError`."""
-    fresnel = fit_fresnel(result) if fresnel is None else fresnel
-    mode = relight_fresnel(fresnel, relight_ior(result, fresnel, ior))
+    mode = relight_fresnel(*relight_law(result, fresnel, ior))
     if not (0 <= black_level < 1) or ambient < 0:
         raise UserError("the black level must be in [0, 1) and the ambient light >= 0")
     emission = MonitorEmission(**result.attrs["emission"])
